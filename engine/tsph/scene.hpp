@@ -1,0 +1,240 @@
+#pragma once
+// A scene, parsed and validated once (engine/src/scene_toml.cpp) into this typed struct.
+// Host-only: no Kokkos here. Units are SI; scene-file keys carry them in their names.
+//
+// Scene file (TOML), every key with its meaning; [] marks optional keys and their defaults:
+//
+//   title = "shock bar"                       [""]
+//   effects = ["moving-particles", "jaumann"] [[]]   the physics this scene needs (see Effects)
+//   allow_unstable = false                    [false] run above the stable Courant number
+//
+//   [material]
+//   model = "bar" | "plane-stress" | "plane-strain"
+//   youngs_modulus_Pa = 80e6                  E > 0
+//   poisson_ratio = 0.3                       [0] -1 < ν < 0.5 (ignored by "bar")
+//   density_kg_m3 = 2000                      ρ > 0
+//
+//   [particles]
+//   shape = "line" | "rectangle"              line: 1D; rectangle: 2D
+//   origin_m = [0.0] | [x0, y0]               [zeros]
+//   size_m = [L] | [Lx, Ly]                   > 0
+//   count = [n] | [nx, ny]                    ≥ 2 each, total ≤ 5e7
+//   jitter = 0.0                              [0] random offset of interior particles, fraction
+//                                             of the spacing, in [0, 0.45)
+//   seed = 1                                  [1] of the jitter
+//   grading = 0.0                             [0] graded spacing along x:
+//                                             x = x0 + L[ξ + (g/2π) sin 2πξ], |g| < 1
+//
+//   [kernel]
+//   support_ratio = 1.2                       κ = R/Δx (R = 2h), method.md §2; ≥ 1.05
+//   fi = "linear-exact" | "paper"             ["linear-exact"] f_I of method.md §3
+//   correction = true                         [true] corrected kernel and gradient (eqs. 19-20)
+//
+//   [time]
+//   courant = 1.0      or      dt_s = 5e-5    exactly one of them; C = c Δt / Δx_min
+//   end_s = 0.02                              > 0
+//
+//   [initial]                                 [all zero] initial fields, each a spatial function:
+//   velocity_x = 0.0 | velocity_y | stress_xx | stress_yy | stress_xy
+//     a number (constant),
+//     { sine = A, wavenumber_rad_m = [kx(, ky)], phase_rad = 0 }   A sin(k·x + phase)
+//     { linear = [c0, cx(, cy)] }                                   c0 + cx x + cy y
+//
+//   [[boundary]]                              boundary groups (Dirichlet, method.md §5)
+//   name = "left"
+//   where = { x_m = 0.0 } | { y_m = 2.0 } | { box_m = [x0, y0, x1, y1] } (1D: [x0, x1])
+//         | { segment_m = [x0, y0, x1, y1] }
+//         each with [tol_m = a quarter of the smallest particle spacing]
+//   velocity_x | velocity_y | stress_xx | stress_yy | stress_xy = a time function:
+//     a number (constant),
+//     { step = v, from_s = 0, to_s = 1e300 }    v on [from, to), 0 elsewhere (method.md §5.8)
+//     { table = [[t0, v0], [t1, v1], ...] }     piecewise linear, held constant outside
+//     { sine = A, frequency_hz = f, phase_rad = 0, offset = 0 }   offset + A sin(2πft + phase)
+//   traction_normal = [nx, ny]                [none] marks a traction edge with this outward
+//                                             normal: σ_tt follows the constrained law (§5.4)
+//
+//   [[probe]]                                 time series of the fields at the real particle
+//   name = "end"                              nearest to `at_m`
+//   at_m = [1.0] | [x, y]
+//
+//   [virtual]                                 virtual-particle placement (method.md §6)
+//   max_edge_m = 1e300                        [none] drop triangles with a longer edge
+//   barriers_m = [[x0, y0, x1, y1], ...]      [none] drop triangles with an edge crossing one
+//   min_area_ratio = 1e-3                     [1e-3] re-triangulate below this area / initial
+//   max_aspect = 10                           [10] re-triangulate above this aspect ratio
+//
+//   [output]
+//   probe_every = 1                           [1] steps between probe samples (0: never)
+//   energy_every = 1                          [1] steps between energy samples (0: never)
+//   snapshot_every = 0                        [0] steps between VTK snapshots (0: first & last)
+//   progress = true                           [true] progress line on a terminal
+//
+//   [reference]                               [none] analytic solution for `errors` in summary
+//   kind = "shock-bar" | "vibrating-bar"
+//   shock-bar:      velocity_m_s = 10, duration_s = 2.5e-3, probe = "end" (σ history there)
+//   vibrating-bar:  amplitude_m_s = 0.1   (v(x,0) = A sin(πx/L), ends fixed; profiles at end)
+#include <array>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace tsph {
+
+enum class MaterialModel { Bar1D, PlaneStress, PlaneStrain };
+
+struct Material {
+  MaterialModel model = MaterialModel::Bar1D;
+  double youngs_modulus = 0;  // E, Pa
+  double poisson_ratio = 0;   // ν
+  double density = 0;         // ρ0, kg/m³
+  /// Dilatational wave speed: √(E/ρ) in 1D, method.md §1 in 2D.
+  double wave_speed() const;
+  /// Shear wave speed √(μ/ρ) (0 in 1D).
+  double shear_speed() const;
+};
+
+enum class ParticleShape { Line, Rectangle };
+
+struct ParticleLayout {
+  ParticleShape shape = ParticleShape::Line;
+  std::array<double, 2> origin{0, 0};  // m
+  std::array<double, 2> size{1, 0};    // m
+  std::array<int, 2> count{2, 1};      // particles per axis (count[1] = 1 for a line)
+  double jitter = 0;                   // fraction of the spacing
+  unsigned seed = 1;
+  double grading = 0;
+  int dim() const { return shape == ParticleShape::Line ? 1 : 2; }
+  /// Initial spacing along each axis (before grading and jitter).
+  double spacing(int axis) const { return size[axis] / (count[axis] - 1); }
+};
+
+enum class FiChoice { LinearExact, Paper };
+
+struct KernelOptions {
+  double support_ratio = 2.4;  // κ = R/Δx
+  FiChoice fi = FiChoice::LinearExact;
+  bool correction = true;
+};
+
+struct TimeOptions {
+  double courant = 0;  // > 0 when given
+  double dt = 0;       // s, > 0 when given
+  double end = 0;      // s
+};
+
+/// Time function of a prescribed value (method.md §5).
+struct TimeFunction {
+  enum class Kind { Constant, Step, Table, Sine };
+  Kind kind = Kind::Constant;
+  double value = 0;  // Constant: value; Step: value on [from, to); Sine: amplitude
+  double from = 0, to = std::numeric_limits<double>::infinity();
+  std::vector<std::pair<double, double>> table;  // (t, value), t increasing
+  double frequency = 0, phase = 0, offset = 0;
+  double operator()(double t) const;
+  bool operator==(const TimeFunction& o) const;
+};
+
+/// Spatial function of an initial field.
+struct SpaceFunction {
+  enum class Kind { Constant, Sine, Linear };
+  Kind kind = Kind::Constant;
+  double value = 0;                       // Constant: value; Sine: amplitude; Linear: c0
+  std::array<double, 2> vector{0, 0};     // Sine: wavenumber; Linear: (cx, cy)
+  double phase = 0;                       // Sine
+  double operator()(double x, double y) const;
+};
+
+/// Which real particles a boundary group holds.
+struct Selector {
+  enum class Kind { LineX, LineY, Box, Segment };
+  Kind kind = Kind::LineX;
+  std::array<double, 4> a{0, 0, 0, 0};  // LineX/LineY: a[0] = c; Box: x0 y0 x1 y1; Segment: ends
+  double tol = -1;                      // < 0: a quarter of the smallest spacing
+  /// True when (x, y) is selected, with the tolerance `tol_used` (tol, or the default).
+  bool contains(double x, double y, double tol_used) const;
+};
+
+/// Prescribable components, in this order everywhere (bit i of a mask = component i).
+enum class Component { VelocityX = 0, VelocityY = 1, StressXX = 2, StressYY = 3, StressXY = 4 };
+constexpr int COMPONENTS = 5;
+const char* component_key(Component c);  // "velocity_x", ...
+
+struct BoundaryGroup {
+  std::string name;
+  Selector where;
+  std::vector<std::pair<Component, TimeFunction>> prescribed;
+  bool traction = false;
+  std::array<double, 2> normal{0, 0};  // outward unit normal of a traction edge
+};
+
+struct Probe {
+  std::string name;
+  std::array<double, 2> at{0, 0};
+};
+
+struct VirtualOptions {
+  double max_edge = std::numeric_limits<double>::infinity();
+  std::vector<std::array<double, 4>> barriers;
+  double min_area_ratio = 1e-3;
+  double max_aspect = 10;
+};
+
+struct OutputOptions {
+  int probe_every = 1;
+  int energy_every = 1;
+  int snapshot_every = 0;
+  bool progress = true;
+};
+
+struct Effects {
+  bool moving_particles = false;
+  bool jaumann = false;
+};
+
+struct AnalyticReference {
+  enum class Kind { None, ShockBar, VibratingBar };
+  Kind kind = Kind::None;
+  double velocity = 0;   // shock-bar v0, m/s
+  double duration = 0;   // shock-bar pulse, s
+  std::string probe;     // shock-bar probe name
+  double amplitude = 0;  // vibrating-bar v0, m/s
+};
+
+struct Scene {
+  std::string file;  // where it was read from ("" when built in code)
+  std::string title;
+  Material material;
+  ParticleLayout particles;
+  KernelOptions kernel;
+  TimeOptions time;
+  std::array<SpaceFunction, COMPONENTS> initial;  // indexed by Component
+  std::vector<BoundaryGroup> boundaries;
+  std::vector<Probe> probes;
+  VirtualOptions virtuals;
+  OutputOptions output;
+  Effects effects;
+  bool allow_unstable = false;
+  AnalyticReference reference;
+
+  int dim() const { return particles.dim(); }
+  /// Smallest initial spacing over the axes in use (before grading and jitter).
+  double min_spacing() const;
+};
+
+/// Error in a scene: file, line (0 when unknown), key, and what was expected.
+struct SceneError : std::runtime_error {
+  SceneError(const std::string& file, int line, const std::string& key, const std::string& what);
+  std::string file, key;
+  int line;
+};
+
+/// Parses and validates a scene file; `overrides` are "dotted.key=value" strings (--set),
+/// applied before validation through the same path. Throws SceneError.
+Scene load_scene(const std::string& path, const std::vector<std::string>& overrides = {});
+/// Same, from TOML text (`name` stands for the file in messages).
+Scene parse_scene(const std::string& toml_text, const std::string& name,
+                  const std::vector<std::string>& overrides = {});
+
+}  // namespace tsph
