@@ -8,6 +8,7 @@ add_library(tsph_host STATIC
   src/output.cpp
   src/analytic.cpp
   src/triangulation.cpp
+  src/initial_state.cpp
 )
 add_library(tsph::host ALIAS tsph_host)
 target_include_directories(tsph_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -18,6 +19,9 @@ target_link_libraries(tsph_host PUBLIC tsph::options
 # The engine: particle sets, neighbour search, time loop (Kokkos).
 add_library(tsph_engine STATIC
   src/info.cpp
+  src/run.cpp
+  src/run_1d.cpp
+  src/run_2d.cpp
 )
 add_library(tsph::engine ALIAS tsph_engine)
 target_include_directories(tsph_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}

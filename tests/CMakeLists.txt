@@ -13,13 +13,39 @@ endfunction()
 tsph_kokkos_test(unit_foundation test_particle_set.cpp test_cell_list.cpp)
 
 # BEGIN scene (owner: scene parser)
+# Plain GoogleTest, no Kokkos: the scene parser is host-only. TSPH_SOURCE_DIR finds cases/ and
+# the bad-scene corpus tests/scenes/bad/.
+add_executable(unit_scene test_scene.cpp)
+target_link_libraries(unit_scene PRIVATE tsph::host GTest::gtest_main)
+target_compile_definitions(unit_scene PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_test(NAME unit_scene COMMAND unit_scene)
 # END scene
 
 # BEGIN output (owner: output)
+add_executable(unit_output test_output.cpp)
+target_link_libraries(unit_output PRIVATE tsph::host nlohmann_json::nlohmann_json GTest::gtest_main)
+add_test(NAME unit_output COMMAND unit_output)
+
+# ParaView readability: VTK's own reader (Debian's python3-vtk9, hence /usr/bin/python3) reads
+# a known sample back. vtk_readback.py also checks any run's output directory.
+add_executable(write_sample_vtp write_sample_vtp.cpp)
+target_link_libraries(write_sample_vtp PRIVATE tsph::host)
+add_test(NAME output.vtk_readback
+         COMMAND sh -c "rm -rf \"$1\" && mkdir -p \"$1\" && \"$2\" \"$1\" && /usr/bin/python3 \"$3\" \"$1\" --expect-points 7 --sample"
+                 sh ${CMAKE_CURRENT_BINARY_DIR}/vtk_sample $<TARGET_FILE:write_sample_vtp>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/vtk_readback.py)
 # END output
 
 # BEGIN reference (owner: serial reference)
+add_library(tsph_reference STATIC reference/reference_solver.cpp)
+target_include_directories(tsph_reference PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tsph_reference PUBLIC tsph::host Eigen3::Eigen)
+add_executable(unit_reference test_reference_solver.cpp)
+target_link_libraries(unit_reference PRIVATE tsph_reference GTest::gtest_main)
+add_test(NAME unit_reference COMMAND unit_reference)
 # END reference
 
 # BEGIN solver (owner: solver)
+tsph_kokkos_test(unit_solver test_solver.cpp)
+target_link_libraries(unit_solver PRIVATE tsph_reference)
 # END solver

@@ -2,9 +2,12 @@
 #include <Kokkos_Core.hpp>
 
 #include <CLI/CLI.hpp>
+#include <exception>
 #include <iostream>
 
 #include "tsph/info.hpp"
+#include "tsph/run.hpp"
+#include "tsph/scene.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"tsph: Updated-Lagrangian Taylor-SPH for solid elastodynamics"};
@@ -13,9 +16,29 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "host threads (default: OMP_NUM_THREADS or all cores)");
   auto* info = app.add_subcommand("info", "print versions, backends and the thread count");
   auto* run = app.add_subcommand("run", "run a scene file");
-  std::string scene;
-  run->add_option("scene", scene, "scene file (TOML)")->required();
+  std::string scene_path, out_dir = "out";
+  std::vector<std::string> overrides;
+  run->add_option("scene", scene_path, "scene file (TOML)")->required();
+  run->add_option("--out", out_dir, "output directory (created)")->capture_default_str();
+  run->add_option("--set", overrides, "override a scene key: --set time.courant=0.5");
+  auto* check = app.add_subcommand("check", "parse and validate a scene file, run nothing");
+  check->add_option("scene", scene_path, "scene file (TOML)")->required();
+  check->add_option("--set", overrides, "override a scene key");
   CLI11_PARSE(app, argc, argv);
+
+  tsph::Scene scene;
+  if (*run || *check) {
+    try {
+      scene = tsph::load_scene(scene_path, overrides);
+    } catch (const tsph::SceneError& e) {
+      std::cerr << "tsph: error: " << e.what() << "\n";
+      return 2;
+    }
+    if (*check) {
+      std::cout << scene_path << ": ok\n";
+      return 0;
+    }
+  }
 
   Kokkos::InitArguments kargs;
   kargs.num_threads = threads;
@@ -24,9 +47,26 @@ int main(int argc, char** argv) {
     std::cout << tsph::build_info();
     return 0;
   }
-  if (*run) {
-    std::cerr << "tsph run: the solver is not built yet (issue 3)\n";
+  try {
+    tsph::RunOptions options;
+    options.out_dir = out_dir;
+    const tsph::RunSummary s = tsph::run_scene(scene, options);
+    for (const auto& w : s.warnings) std::cerr << "tsph: warning: " << w << "\n";
+    if (s.status != "ok") {
+      std::cerr << "tsph: run failed: " << s.message << "\n"
+                << "tsph: outputs up to the last good step are in " << out_dir << "\n";
+      return 3;
+    }
+    std::cerr << "tsph: " << s.steps << " steps, " << s.real_particles << " real / "
+              << s.virtual_particles << " virtual particles, " << s.wall_s << " s ("
+              << s.particle_steps_per_s << " particle-steps/s) -> " << out_dir << "\n";
+    for (const auto& [k, v] : s.errors) std::cerr << "tsph: relative L2 error " << k << " = " << v << " %\n";
+  } catch (const tsph::SceneError& e) {
+    std::cerr << "tsph: error: " << e.what() << "\n";
     return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "tsph: error: " << e.what() << "\n";
+    return 1;
   }
   return 0;
 }

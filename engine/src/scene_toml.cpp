@@ -1,1 +1,781 @@
-// placeholder: written by its owner
+// Scene files: TOML text -> validated Scene, in one pass over the toml++ document.
+//
+// Every table is read through a TableReader that is told its allowed keys up front, so an
+// unknown (usually misspelt) key is reported before anything else and never shows up as a
+// confusing "missing" error for the key it was meant to be. Errors carry the file, the line of
+// the offending node and the dotted key (SceneError). --set overrides are spliced into the
+// document before validation, so they go through exactly the same checks; their nodes keep the
+// source path "--set", which is how errors about them name "--set" instead of the file.
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <string_view>
+
+#include "tsph/scene.hpp"
+
+namespace tsph {
+namespace {
+
+const char* const OVERRIDE_SOURCE = "--set";
+constexpr double INF = std::numeric_limits<double>::infinity();
+constexpr double MAX_PARTICLES = 5e7;
+constexpr double MIN_SUPPORT_RATIO = 1.05;
+constexpr double MAX_JITTER = 0.45;
+
+std::string fmt(double x) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);  // shortest round-trip form
+  return std::string(buf, r.ptr);
+}
+
+std::string type_name(const toml::node& n) {
+  std::ostringstream s;
+  s << n.type();
+  return s.str();
+}
+
+std::string quoted(std::string_view s) {
+  return "\"" + std::string(s) + "\"";
+}
+
+std::string join(const std::vector<std::string>& words) {
+  std::string s;
+  for (const auto& w : words) s += (s.empty() ? "" : ", ") + w;
+  return s;
+}
+
+std::string indexed(const std::string& key, std::size_t i) {
+  return key + "[" + std::to_string(i) + "]";
+}
+
+/// Knows the file name, and turns a node into "file:line" for errors.
+class Context {
+ public:
+  explicit Context(std::string name) : name_(std::move(name)) {}
+
+  [[noreturn]] void fail(const toml::node* at, const std::string& key,
+                         const std::string& what) const {
+    std::string file = name_;
+    int line = 0;
+    if (at) {
+      const toml::source_region& src = at->source();
+      if (src.path && *src.path == OVERRIDE_SOURCE)
+        file = OVERRIDE_SOURCE;  // the line of "v = <value>" would mean nothing to the user
+      else
+        line = static_cast<int>(src.begin.line);
+    }
+    throw SceneError(file, line, key, what);
+  }
+
+ private:
+  std::string name_;
+};
+
+// ---- Single nodes ------------------------------------------------------------------------------
+
+double to_number(const Context& c, const toml::node& n, const std::string& key) {
+  double x = 0;
+  if (const auto* i = n.as_integer())
+    x = static_cast<double>(i->get());
+  else if (const auto* f = n.as_floating_point())
+    x = f->get();
+  else
+    c.fail(&n, key, "must be a number, got a " + type_name(n));
+  if (!std::isfinite(x)) c.fail(&n, key, "must be a finite number, got " + fmt(x));
+  return x;
+}
+
+std::int64_t to_integer(const Context& c, const toml::node& n, const std::string& key) {
+  if (const auto* i = n.as_integer()) return i->get();
+  c.fail(&n, key, "must be an integer, got a " + type_name(n));
+}
+
+std::string to_string(const Context& c, const toml::node& n, const std::string& key) {
+  if (const auto* s = n.as_string()) return s->get();
+  c.fail(&n, key, "must be a string, got a " + type_name(n));
+}
+
+bool to_bool(const Context& c, const toml::node& n, const std::string& key) {
+  if (const auto* b = n.as_boolean()) return b->get();
+  c.fail(&n, key, "must be true or false, got a " + type_name(n));
+}
+
+const toml::array& to_array(const Context& c, const toml::node& n, const std::string& key) {
+  if (const auto* a = n.as_array()) return *a;
+  c.fail(&n, key, "must be an array, got a " + type_name(n));
+}
+
+/// An array of numbers; `want` = 0 accepts any length, else `why` explains the length.
+std::vector<double> to_numbers(const Context& c, const toml::node& n, const std::string& key,
+                               std::size_t want = 0, const std::string& why = "") {
+  const toml::array& a = to_array(c, n, key);
+  if (want != 0 && a.size() != want)
+    c.fail(&n, key,
+           "must have " + std::to_string(want) + (want == 1 ? " entry" : " entries") + why +
+               ", got " + std::to_string(a.size()));
+  std::vector<double> out;
+  for (std::size_t i = 0; i < a.size(); ++i) out.push_back(to_number(c, a[i], indexed(key, i)));
+  return out;
+}
+
+// ---- Tables ------------------------------------------------------------------------------------
+
+/// Reads one table: checks its keys against `keys` at construction, then reads them by name.
+class TableReader {
+ public:
+  TableReader(const Context& c, const toml::table& t, std::string path,
+              std::vector<std::string> keys)
+      : c_(c), t_(t), path_(std::move(path)), keys_(std::move(keys)) {
+    for (auto&& [k, v] : t_) {
+      if (std::find(keys_.begin(), keys_.end(), k.str()) == keys_.end())
+        c_.fail(&v, key(k.str()),
+                "unknown key; " +
+                    (path_.empty() ? std::string("the top level") : "'" + path_ + "'") + " takes " +
+                    join(keys_));
+    }
+  }
+
+  const Context& context() const { return c_; }
+  const toml::table& table() const { return t_; }
+  std::string key(std::string_view k) const {
+    return path_.empty() ? std::string(k) : path_ + "." + std::string(k);
+  }
+  const toml::node* get(std::string_view k) const { return t_.get(k); }
+  bool has(std::string_view k) const { return get(k) != nullptr; }
+
+  /// Fails at key k (at its line when present, else at the table's).
+  [[noreturn]] void fail(std::string_view k, const std::string& what) const {
+    const toml::node* n = get(k);
+    c_.fail(n ? n : &t_, key(k), what);
+  }
+  /// Fails at element i of the array at key k.
+  [[noreturn]] void fail_element(std::string_view k, std::size_t i, const std::string& what) const {
+    c_.fail(get(k)->as_array()->get(i), indexed(key(k), i), what);
+  }
+
+  const toml::node& required(std::string_view k) const {
+    if (const toml::node* n = get(k)) return *n;
+    c_.fail(&t_, key(k), "missing; this key is required");
+  }
+
+  double number(std::string_view k) const { return to_number(c_, required(k), key(k)); }
+  double number(std::string_view k, double fallback) const { return has(k) ? number(k) : fallback; }
+  std::int64_t integer(std::string_view k, std::int64_t fallback) const {
+    return has(k) ? to_integer(c_, *get(k), key(k)) : fallback;
+  }
+  std::string string(std::string_view k) const { return to_string(c_, required(k), key(k)); }
+  std::string string(std::string_view k, const std::string& fallback) const {
+    return has(k) ? string(k) : fallback;
+  }
+  bool boolean(std::string_view k, bool fallback) const {
+    return has(k) ? to_bool(c_, *get(k), key(k)) : fallback;
+  }
+  std::vector<double> numbers(std::string_view k, std::size_t want = 0,
+                              const std::string& why = "") const {
+    return to_numbers(c_, required(k), key(k), want, why);
+  }
+
+  const toml::table& subtable(std::string_view k) const {
+    const toml::node& n = required(k);
+    if (const auto* t = n.as_table()) return *t;
+    c_.fail(&n, key(k), "must be a table, got a " + type_name(n));
+  }
+  /// The elements of an optional array of tables ([[k]]), each checked to be a table.
+  std::vector<const toml::table*> tables(std::string_view k) const {
+    std::vector<const toml::table*> out;
+    if (!has(k)) return out;
+    const toml::array& a = to_array(c_, *get(k), key(k));
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      if (!a[i].is_table()) fail_element(k, i, "must be a table, got a " + type_name(a[i]));
+      out.push_back(a[i].as_table());
+    }
+    return out;
+  }
+
+  /// Which one of the alternative keys `forms` the table holds; fails unless exactly one.
+  std::string only_one_of(const std::vector<std::string>& forms, const std::string& expected,
+                          const toml::node& at) const {
+    std::vector<std::string> present;
+    for (const auto& f : forms)
+      if (has(f)) present.push_back(f);
+    if (present.size() != 1)
+      c_.fail(&at, path_,
+              "must be " + expected + ", got " +
+                  (present.empty() ? "none of " + join(forms) : "more than one: " + join(present)));
+    return present.front();
+  }
+
+ private:
+  const Context& c_;
+  const toml::table& t_;
+  std::string path_;
+  std::vector<std::string> keys_;
+};
+
+// ---- Shared pieces -----------------------------------------------------------------------------
+
+std::string per_axis(int dim) {
+  return dim == 1 ? " (one per axis of a \"line\" scene)"
+                  : " (one per axis of a \"rectangle\" scene)";
+}
+
+bool needs_2d(Component comp) {
+  return comp == Component::VelocityY || comp == Component::StressYY || comp == Component::StressXY;
+}
+
+/// The five component keys (velocity_x ...) in Component order.
+std::vector<std::string> component_keys() {
+  std::vector<std::string> keys;
+  for (int i = 0; i < COMPONENTS; ++i) keys.push_back(component_key(Component(i)));
+  return keys;
+}
+
+void check_component_allowed(const TableReader& r, Component comp, int dim) {
+  if (dim == 1 && needs_2d(comp))
+    r.fail(component_key(comp),
+           "a \"line\" (1D) scene has only velocity_x and stress_xx; this component needs a "
+           "\"rectangle\" scene");
+}
+
+const char* const TIME_FORMS =
+    "a number, { step = v, from_s = 0, to_s = 1e300 }, { table = [[t0, v0], [t1, v1], ...] } or "
+    "{ sine = A, frequency_hz = f, phase_rad = 0, offset = 0 }";
+
+TimeFunction parse_time_function(const Context& c, const toml::node& n, const std::string& key) {
+  TimeFunction f;
+  if (n.is_number()) {
+    f.value = to_number(c, n, key);
+    return f;
+  }
+  const toml::table* t = n.as_table();
+  if (!t) c.fail(&n, key, std::string("must be ") + TIME_FORMS + ", got a " + type_name(n));
+  // First every key of every form (catches typos), then only the chosen form's keys.
+  const TableReader any(
+      c, *t, key,
+      {"step", "from_s", "to_s", "table", "sine", "frequency_hz", "phase_rad", "offset"});
+  const std::string form = any.only_one_of({"step", "table", "sine"}, TIME_FORMS, n);
+  if (form == "step") {
+    const TableReader r(c, *t, key, {"step", "from_s", "to_s"});
+    f.kind = TimeFunction::Kind::Step;
+    f.value = r.number("step");
+    f.from = r.number("from_s", 0.0);
+    f.to = r.number("to_s", INF);
+    if (!(f.from < f.to))
+      r.fail("to_s", "must be greater than from_s = " + fmt(f.from) + ", got " + fmt(f.to));
+  } else if (form == "table") {
+    const TableReader r(c, *t, key, {"table"});
+    f.kind = TimeFunction::Kind::Table;
+    const toml::array& rows = to_array(c, r.required("table"), r.key("table"));
+    if (rows.empty()) r.fail("table", "needs at least one [t_s, value] pair");
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      const std::string row_key = indexed(r.key("table"), i);
+      const auto row = to_numbers(c, rows[i], row_key, 2, " ([t_s, value])");
+      if (i > 0 && !(row[0] > f.table.back().first))
+        c.fail(&rows[i], row_key,
+               "times must be strictly increasing, got " + fmt(row[0]) + " after " +
+                   fmt(f.table.back().first));
+      f.table.emplace_back(row[0], row[1]);
+    }
+  } else {
+    const TableReader r(c, *t, key, {"sine", "frequency_hz", "phase_rad", "offset"});
+    f.kind = TimeFunction::Kind::Sine;
+    f.value = r.number("sine");
+    f.frequency = r.number("frequency_hz");
+    f.phase = r.number("phase_rad", 0.0);
+    f.offset = r.number("offset", 0.0);
+  }
+  return f;
+}
+
+SpaceFunction parse_space_function(const Context& c, const toml::node& n, const std::string& key,
+                                   int dim) {
+  const std::string FORMS =
+      dim == 1 ? "a number, { sine = A, wavenumber_rad_m = [kx], phase_rad = 0 } or "
+                 "{ linear = [c0, cx] }"
+               : "a number, { sine = A, wavenumber_rad_m = [kx, ky], phase_rad = 0 } or "
+                 "{ linear = [c0, cx, cy] }";
+  SpaceFunction f;
+  if (n.is_number()) {
+    f.value = to_number(c, n, key);
+    return f;
+  }
+  const toml::table* t = n.as_table();
+  if (!t) c.fail(&n, key, "must be " + FORMS + ", got a " + type_name(n));
+  const TableReader any(c, *t, key, {"sine", "wavenumber_rad_m", "phase_rad", "linear"});
+  if (any.only_one_of({"sine", "linear"}, FORMS, n) == "sine") {
+    const TableReader r(c, *t, key, {"sine", "wavenumber_rad_m", "phase_rad"});
+    f.kind = SpaceFunction::Kind::Sine;
+    f.value = r.number("sine");
+    const auto k = r.numbers("wavenumber_rad_m", dim, per_axis(dim));
+    std::copy(k.begin(), k.end(), f.vector.begin());
+    f.phase = r.number("phase_rad", 0.0);
+  } else {
+    const TableReader r(c, *t, key, {"linear"});
+    f.kind = SpaceFunction::Kind::Linear;
+    const auto coef = r.numbers("linear", dim + 1,
+                                dim == 1 ? " ([c0, cx] for a \"line\" scene)"
+                                         : " ([c0, cx, cy] for a \"rectangle\" scene)");
+    f.value = coef[0];
+    std::copy(coef.begin() + 1, coef.end(), f.vector.begin());
+  }
+  return f;
+}
+
+// ---- Sections ----------------------------------------------------------------------------------
+
+Material parse_material(const TableReader& root) {
+  const TableReader r(root.context(), root.subtable("material"), "material",
+                      {"model", "youngs_modulus_Pa", "poisson_ratio", "density_kg_m3"});
+  Material m;
+  const std::string model = r.string("model");
+  if (model == "bar")
+    m.model = MaterialModel::Bar1D;
+  else if (model == "plane-stress")
+    m.model = MaterialModel::PlaneStress;
+  else if (model == "plane-strain")
+    m.model = MaterialModel::PlaneStrain;
+  else
+    r.fail("model", "must be \"bar\", \"plane-stress\" or \"plane-strain\", got " + quoted(model));
+  m.youngs_modulus = r.number("youngs_modulus_Pa");
+  if (!(m.youngs_modulus > 0))
+    r.fail("youngs_modulus_Pa", "must be > 0, got " + fmt(m.youngs_modulus));
+  m.poisson_ratio = r.number("poisson_ratio", 0.0);
+  if (m.model != MaterialModel::Bar1D && !(m.poisson_ratio > -1 && m.poisson_ratio < 0.5))
+    r.fail("poisson_ratio", "must be in (-1, 0.5) for " + model + ", got " + fmt(m.poisson_ratio));
+  m.density = r.number("density_kg_m3");
+  if (!(m.density > 0)) r.fail("density_kg_m3", "must be > 0, got " + fmt(m.density));
+  return m;
+}
+
+ParticleLayout parse_particles(const TableReader& root, const Material& material) {
+  const Context& c = root.context();
+  const TableReader r(c, root.subtable("particles"), "particles",
+                      {"shape", "origin_m", "size_m", "count", "jitter", "seed", "grading"});
+  ParticleLayout p;
+  const std::string shape = r.string("shape");
+  if (shape == "line")
+    p.shape = ParticleShape::Line;
+  else if (shape == "rectangle")
+    p.shape = ParticleShape::Rectangle;
+  else
+    r.fail("shape", "must be \"line\" or \"rectangle\", got " + quoted(shape));
+  if ((material.model == MaterialModel::Bar1D) != (p.shape == ParticleShape::Line))
+    r.fail("shape",
+           "must be \"line\" for material.model = \"bar\" and \"rectangle\" for "
+           "\"plane-stress\" and \"plane-strain\", got " +
+               quoted(shape));
+  const int dim = p.dim();
+  const std::string why = per_axis(dim);
+
+  p.origin = {0, 0};
+  if (r.has("origin_m")) {
+    const auto o = r.numbers("origin_m", dim, why);
+    std::copy(o.begin(), o.end(), p.origin.begin());
+  }
+  const auto size = r.numbers("size_m", dim, why);
+  p.size = {0, 0};
+  for (int a = 0; a < dim; ++a) {
+    if (!(size[a] > 0)) r.fail_element("size_m", a, "must be > 0, got " + fmt(size[a]));
+    p.size[a] = size[a];
+  }
+
+  const toml::array& count = to_array(c, r.required("count"), r.key("count"));
+  if (count.size() != std::size_t(dim))
+    r.fail("count", "must have " + std::to_string(dim) + (dim == 1 ? " entry" : " entries") + why +
+                        ", got " + std::to_string(count.size()));
+  p.count = {1, 1};
+  double total = 1;
+  for (int a = 0; a < dim; ++a) {
+    const std::int64_t n = to_integer(c, count[a], indexed(r.key("count"), a));
+    if (n < 2)
+      r.fail_element("count", a, "must be >= 2 particles per axis, got " + std::to_string(n));
+    total *= double(n);
+    if (total > MAX_PARTICLES)
+      r.fail("count", "gives more than the 5e7 particles a scene may have");
+    p.count[a] = int(n);
+  }
+
+  p.jitter = r.number("jitter", 0.0);
+  if (!(p.jitter >= 0 && p.jitter < MAX_JITTER))
+    r.fail("jitter", "must be in [0, 0.45) (a fraction of the spacing), got " + fmt(p.jitter));
+  const std::int64_t seed = r.integer("seed", 1);
+  if (seed < 0 || seed > std::int64_t(std::numeric_limits<unsigned>::max()))
+    r.fail("seed", "must be in [0, 4294967295], got " + std::to_string(seed));
+  p.seed = unsigned(seed);
+  p.grading = r.number("grading", 0.0);
+  if (!(std::abs(p.grading) < 1))
+    r.fail("grading",
+           "must be in (-1, 1) so that the spacing stays positive, got " + fmt(p.grading));
+  return p;
+}
+
+KernelOptions parse_kernel(const TableReader& root) {
+  const TableReader r(root.context(), root.subtable("kernel"), "kernel",
+                      {"support_ratio", "fi", "correction"});
+  KernelOptions k;
+  k.support_ratio = r.number("support_ratio");
+  if (!(k.support_ratio >= MIN_SUPPORT_RATIO))
+    r.fail("support_ratio", "must be >= 1.05; " + fmt(k.support_ratio) +
+                                " is too small to give a particle enough neighbours");
+  const std::string fi = r.string("fi", "linear-exact");
+  if (fi == "linear-exact")
+    k.fi = FiChoice::LinearExact;
+  else if (fi == "paper")
+    k.fi = FiChoice::Paper;
+  else
+    r.fail("fi", "must be \"linear-exact\" or \"paper\", got " + quoted(fi));
+  k.correction = r.boolean("correction", true);
+  return k;
+}
+
+TimeOptions parse_time(const TableReader& root) {
+  const TableReader r(root.context(), root.subtable("time"), "time", {"courant", "dt_s", "end_s"});
+  TimeOptions t;
+  if (r.has("courant") == r.has("dt_s"))
+    r.fail(r.has("dt_s") ? "dt_s" : "courant",
+           "give exactly one of time.courant and time.dt_s, got " +
+               std::string(r.has("dt_s") ? "both" : "neither"));
+  if (r.has("courant")) {
+    t.courant = r.number("courant");
+    if (!(t.courant > 0)) r.fail("courant", "must be > 0, got " + fmt(t.courant));
+  } else {
+    t.dt = r.number("dt_s");
+    if (!(t.dt > 0)) r.fail("dt_s", "must be > 0, got " + fmt(t.dt));
+  }
+  t.end = r.number("end_s");
+  if (!(t.end > 0)) r.fail("end_s", "must be > 0, got " + fmt(t.end));
+  return t;
+}
+
+std::array<SpaceFunction, COMPONENTS> parse_initial(const TableReader& root, int dim) {
+  std::array<SpaceFunction, COMPONENTS> fields{};
+  if (!root.has("initial")) return fields;
+  const TableReader r(root.context(), root.subtable("initial"), "initial", component_keys());
+  for (int i = 0; i < COMPONENTS; ++i) {
+    const char* k = component_key(Component(i));
+    if (!r.has(k)) continue;
+    check_component_allowed(r, Component(i), dim);
+    fields[i] = parse_space_function(root.context(), *r.get(k), r.key(k), dim);
+  }
+  return fields;
+}
+
+Selector parse_selector(const TableReader& group, int dim) {
+  const Context& c = group.context();
+  const toml::node& where = group.required("where");
+  const std::string key = group.key("where");
+  const toml::table* t = where.as_table();
+  const std::string forms = dim == 1
+                                ? "{ x_m = x } or { box_m = [x0, x1] }, each with an optional tol_m"
+                                : "{ x_m = x }, { y_m = y }, { box_m = [x0, y0, x1, y1] } or "
+                                  "{ segment_m = [x0, y0, x1, y1] }, each with an optional tol_m";
+  if (!t) c.fail(&where, key, "must be " + forms + ", got a " + type_name(where));
+  const TableReader any(c, *t, key, {"x_m", "y_m", "box_m", "segment_m", "tol_m"});
+  const std::string form = any.only_one_of({"x_m", "y_m", "box_m", "segment_m"}, forms, where);
+  const TableReader r(c, *t, key, {form, "tol_m"});
+  Selector s;
+  if (form == "x_m") {
+    s.kind = Selector::Kind::LineX;
+    s.a[0] = r.number("x_m");
+  } else if (form == "y_m") {
+    if (dim == 1) r.fail("y_m", "a \"line\" (1D) scene has no y; use x_m or box_m");
+    s.kind = Selector::Kind::LineY;
+    s.a[0] = r.number("y_m");
+  } else if (form == "box_m") {
+    s.kind = Selector::Kind::Box;
+    const auto b = r.numbers("box_m", 2 * dim,
+                             dim == 1 ? " ([x0, x1] in a \"line\" scene)"
+                                      : " ([x0, y0, x1, y1] in a \"rectangle\" scene)");
+    s.a = dim == 1 ? std::array<double, 4>{b[0], 0, b[1], 0}
+                   : std::array<double, 4>{b[0], b[1], b[2], b[3]};
+    if (!(s.a[0] <= s.a[2] && s.a[1] <= s.a[3]))
+      r.fail("box_m", "must have its lower corner first (x0 <= x1, y0 <= y1)");
+  } else {
+    if (dim == 1) r.fail("segment_m", "needs a \"rectangle\" scene; use box_m in a \"line\" scene");
+    s.kind = Selector::Kind::Segment;
+    const auto e = r.numbers("segment_m", 4, " ([x0, y0, x1, y1])");
+    std::copy(e.begin(), e.end(), s.a.begin());
+  }
+  if (r.has("tol_m")) {
+    s.tol = r.number("tol_m");
+    if (!(s.tol >= 0)) r.fail("tol_m", "must be >= 0, got " + fmt(s.tol));
+  }
+  return s;
+}
+
+std::vector<BoundaryGroup> parse_boundaries(const TableReader& root, int dim) {
+  const Context& c = root.context();
+  std::vector<std::string> keys{"name", "where", "traction_normal"};
+  for (const auto& k : component_keys()) keys.push_back(k);
+  std::vector<BoundaryGroup> groups;
+  const auto tables = root.tables("boundary");
+  for (std::size_t g = 0; g < tables.size(); ++g) {
+    const TableReader r(c, *tables[g], indexed("boundary", g), keys);
+    BoundaryGroup b;
+    b.name = r.string("name");
+    for (const auto& other : groups)
+      if (other.name == b.name) r.fail("name", "duplicate boundary group name " + quoted(b.name));
+    b.where = parse_selector(r, dim);
+    for (int i = 0; i < COMPONENTS; ++i) {
+      const char* k = component_key(Component(i));
+      if (!r.has(k)) continue;
+      check_component_allowed(r, Component(i), dim);
+      b.prescribed.emplace_back(Component(i), parse_time_function(c, *r.get(k), r.key(k)));
+    }
+    if (r.has("traction_normal")) {
+      if (dim == 1) r.fail("traction_normal", "traction edges need a \"rectangle\" (2D) scene");
+      const auto n = r.numbers("traction_normal", 2, " ([nx, ny])");
+      const bool axis = (std::abs(n[0]) == 1 && n[1] == 0) || (n[0] == 0 && std::abs(n[1]) == 1);
+      if (!axis)
+        r.fail("traction_normal",
+               "must be [1, 0], [-1, 0], [0, 1] or [0, -1] (inclined traction edges are not "
+               "supported yet), got [" +
+                   fmt(n[0]) + ", " + fmt(n[1]) + "]");
+      b.traction = true;
+      b.normal = {n[0], n[1]};
+    }
+    groups.push_back(std::move(b));
+  }
+  return groups;
+}
+
+std::vector<Probe> parse_probes(const TableReader& root, int dim) {
+  std::vector<Probe> probes;
+  const auto tables = root.tables("probe");
+  for (std::size_t i = 0; i < tables.size(); ++i) {
+    const TableReader r(root.context(), *tables[i], indexed("probe", i), {"name", "at_m"});
+    Probe p;
+    p.name = r.string("name");
+    for (const auto& other : probes)
+      if (other.name == p.name) r.fail("name", "duplicate probe name " + quoted(p.name));
+    const auto at = r.numbers("at_m", dim, per_axis(dim));
+    std::copy(at.begin(), at.end(), p.at.begin());
+    probes.push_back(std::move(p));
+  }
+  return probes;
+}
+
+VirtualOptions parse_virtual(const TableReader& root) {
+  VirtualOptions v;
+  if (!root.has("virtual")) return v;
+  const Context& c = root.context();
+  const TableReader r(c, root.subtable("virtual"), "virtual",
+                      {"max_edge_m", "barriers_m", "min_area_ratio", "max_aspect"});
+  v.max_edge = r.number("max_edge_m", INF);
+  if (!(v.max_edge > 0)) r.fail("max_edge_m", "must be > 0, got " + fmt(v.max_edge));
+  if (r.has("barriers_m")) {
+    const toml::array& bars = to_array(c, *r.get("barriers_m"), r.key("barriers_m"));
+    for (std::size_t i = 0; i < bars.size(); ++i) {
+      const auto b =
+          to_numbers(c, bars[i], indexed(r.key("barriers_m"), i), 4, " ([x0, y0, x1, y1])");
+      v.barriers.push_back({b[0], b[1], b[2], b[3]});
+    }
+  }
+  v.min_area_ratio = r.number("min_area_ratio", v.min_area_ratio);
+  if (!(v.min_area_ratio > 0 && v.min_area_ratio < 1))
+    r.fail("min_area_ratio", "must be in (0, 1), got " + fmt(v.min_area_ratio));
+  v.max_aspect = r.number("max_aspect", v.max_aspect);
+  if (!(v.max_aspect > 1)) r.fail("max_aspect", "must be > 1, got " + fmt(v.max_aspect));
+  return v;
+}
+
+OutputOptions parse_output(const TableReader& root) {
+  OutputOptions o;
+  if (!root.has("output")) return o;
+  const TableReader r(root.context(), root.subtable("output"), "output",
+                      {"probe_every", "energy_every", "snapshot_every", "progress"});
+  auto every = [&](const char* k, int fallback) {
+    const std::int64_t n = r.integer(k, fallback);
+    if (n < 0 || n > std::numeric_limits<int>::max())
+      r.fail(k, "must be a number of steps >= 0 (0: never), got " + std::to_string(n));
+    return int(n);
+  };
+  o.probe_every = every("probe_every", o.probe_every);
+  o.energy_every = every("energy_every", o.energy_every);
+  o.snapshot_every = every("snapshot_every", o.snapshot_every);
+  o.progress = r.boolean("progress", o.progress);
+  return o;
+}
+
+Effects parse_effects(const TableReader& root) {
+  Effects e;
+  if (!root.has("effects")) return e;
+  const Context& c = root.context();
+  const toml::array& names = to_array(c, *root.get("effects"), "effects");
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const std::string name = to_string(c, names[i], indexed("effects", i));
+    if (name == "moving-particles")
+      e.moving_particles = true;
+    else if (name == "jaumann")
+      e.jaumann = true;
+    else
+      root.fail_element("effects", i,
+                        "unknown effect " + quoted(name) +
+                            "; known effects are \"moving-particles\" and \"jaumann\"");
+  }
+  return e;
+}
+
+AnalyticReference parse_reference(const TableReader& root, const std::vector<Probe>& probes) {
+  AnalyticReference ref;
+  if (!root.has("reference")) return ref;
+  const Context& c = root.context();
+  const toml::table& t = root.subtable("reference");
+  const TableReader any(c, t, "reference",
+                        {"kind", "velocity_m_s", "duration_s", "probe", "amplitude_m_s"});
+  const std::string kind = any.string("kind");
+  if (kind == "shock-bar") {
+    const TableReader r(c, t, "reference", {"kind", "velocity_m_s", "duration_s", "probe"});
+    ref.kind = AnalyticReference::Kind::ShockBar;
+    ref.velocity = r.number("velocity_m_s");
+    ref.duration = r.number("duration_s");
+    if (!(ref.duration > 0)) r.fail("duration_s", "must be > 0, got " + fmt(ref.duration));
+    ref.probe = r.string("probe");
+    const bool found = std::any_of(probes.begin(), probes.end(),
+                                   [&](const Probe& p) { return p.name == ref.probe; });
+    if (!found) r.fail("probe", "names no [[probe]] of this scene: " + quoted(ref.probe));
+  } else if (kind == "vibrating-bar") {
+    const TableReader r(c, t, "reference", {"kind", "amplitude_m_s"});
+    ref.kind = AnalyticReference::Kind::VibratingBar;
+    ref.amplitude = r.number("amplitude_m_s");
+  } else {
+    any.fail("kind", "must be \"shock-bar\" or \"vibrating-bar\", got " + quoted(kind));
+  }
+  return ref;
+}
+
+Scene parse_document(const toml::table& doc, const std::string& name) {
+  const Context c(name);
+  const TableReader root(
+      c, doc, "",
+      {"title", "effects", "allow_unstable", "material", "particles", "kernel", "time", "initial",
+       "boundary", "probe", "virtual", "output", "reference"});
+  Scene s;
+  s.file = name;
+  s.title = root.string("title", "");
+  s.effects = parse_effects(root);
+  s.allow_unstable = root.boolean("allow_unstable", false);
+  s.material = parse_material(root);
+  s.particles = parse_particles(root, s.material);
+  s.kernel = parse_kernel(root);
+  s.time = parse_time(root);
+  s.initial = parse_initial(root, s.dim());
+  s.boundaries = parse_boundaries(root, s.dim());
+  s.probes = parse_probes(root, s.dim());
+  s.virtuals = parse_virtual(root);
+  s.output = parse_output(root);
+  s.reference = parse_reference(root, s.probes);
+  return s;
+}
+
+// ---- Overrides ---------------------------------------------------------------------------------
+
+std::string trim(std::string_view s) {
+  const auto b = s.find_first_not_of(" \t");
+  if (b == std::string_view::npos) return "";
+  const auto e = s.find_last_not_of(" \t");
+  return std::string(s.substr(b, e - b + 1));
+}
+
+bool is_bare_key(const std::string& k) {
+  return !k.empty() && std::all_of(k.begin(), k.end(), [](unsigned char ch) {
+    return std::isalnum(ch) || ch == '_' || ch == '-';
+  });
+}
+
+/// Splices one "dotted.key=value" into the document; returns the dotted key.
+std::string apply_override(toml::table& doc, const std::string& text) {
+  const auto eq = text.find('=');
+  const std::string key = trim(std::string_view(text).substr(0, eq));
+  auto bad = [&](const std::string& what) { return SceneError(OVERRIDE_SOURCE, 0, key, what); };
+  if (eq == std::string::npos) throw bad("expected dotted.key=value, got " + quoted(text));
+
+  std::vector<std::string> path;
+  for (std::size_t begin = 0;;) {
+    const auto dot = key.find('.', begin);
+    path.push_back(key.substr(begin, dot == std::string::npos ? std::string::npos : dot - begin));
+    if (!is_bare_key(path.back()))
+      throw bad(
+          "expected a dotted key of letters, digits, '_' and '-' (e.g. time.courant); keys "
+          "inside arrays of tables such as [[boundary]] cannot be overridden");
+    if (dot == std::string::npos) break;
+    begin = dot + 1;
+  }
+
+  const std::string value = text.substr(eq + 1);
+  if (trim(value).empty()) throw bad("missing value after '='");
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + value, std::string_view(OVERRIDE_SOURCE));
+  } catch (const toml::parse_error& e) {
+    throw bad("cannot read " + quoted(value) + " as a TOML value (" + std::string(e.description()) +
+              "); strings need quotes, e.g. kernel.fi=\"paper\"");
+  }
+  if (parsed.size() != 1 || !parsed.contains("v")) throw bad("expected a single TOML value");
+
+  toml::table* t = &doc;
+  std::string prefix;
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    prefix += (i ? "." : "") + path[i];
+    toml::node* n = t->get(path[i]);
+    if (!n) {
+      // A table parsed from "--set" text, so that errors inside it name "--set" too.
+      toml::table created = toml::parse("v = {}", std::string_view(OVERRIDE_SOURCE));
+      n = &t->insert(path[i], std::move(*created.get_as<toml::table>("v"))).first->second;
+    }
+    if (n->is_array_of_tables())
+      throw bad("cannot set a key inside '" + prefix +
+                "', which is an array of tables; arrays of tables cannot be overridden");
+    if (!n->is_table())
+      throw bad("cannot set a key inside '" + prefix + "', which is a " + type_name(*n) +
+                ", not a table");
+    t = n->as_table();
+  }
+  // Moving (not copying) the node keeps its source path "--set" for error messages.
+  parsed.get("v")->visit([&](auto& v) { t->insert_or_assign(path.back(), std::move(v)); });
+  return key;
+}
+
+Scene parse_with_overrides(toml::table doc, const std::string& name,
+                           const std::vector<std::string>& overrides) {
+  std::set<std::string> set_keys;
+  for (const auto& o : overrides) set_keys.insert(apply_override(doc, o));
+  // courant and dt_s are two spellings of one choice: overriding one replaces the other, so
+  // `--set time.courant=0.5` works on a scene that gives dt_s. Overriding both is still an error.
+  const bool courant = set_keys.count("time.courant") > 0, dt = set_keys.count("time.dt_s") > 0;
+  if (courant != dt)
+    if (toml::table* time = doc["time"].as_table()) time->erase(courant ? "dt_s" : "courant");
+  return parse_document(doc, name);
+}
+
+}  // namespace
+
+Scene parse_scene(const std::string& toml_text, const std::string& name,
+                  const std::vector<std::string>& overrides) {
+  toml::table doc;
+  try {
+    doc = toml::parse(toml_text, std::string_view(name));
+  } catch (const toml::parse_error& e) {
+    throw SceneError(name, static_cast<int>(e.source().begin.line), "",
+                     "TOML syntax error: " + std::string(e.description()));
+  }
+  return parse_with_overrides(std::move(doc), name, overrides);
+}
+
+Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw SceneError(path, 0, "", "cannot open the scene file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_scene(text.str(), path, overrides);
+}
+
+}  // namespace tsph

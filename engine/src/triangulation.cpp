@@ -1,1 +1,138 @@
-// placeholder: written by its owner
+#include "tsph/triangulation.hpp"
+
+#include <CGAL/Delaunay_triangulation_2.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Triangulation_vertex_base_with_info_2.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <stdexcept>
+#include <utility>
+
+namespace tsph {
+
+namespace {
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Vb = CGAL::Triangulation_vertex_base_with_info_2<int, K>;
+using Tds = CGAL::Triangulation_data_structure_2<Vb>;
+using Delaunay = CGAL::Delaunay_triangulation_2<K, Tds>;
+using Point = K::Point_2;
+
+bool segments_cross(const Point& a, const Point& b, const Point& c, const Point& d) {
+  // Proper or touching intersection, with exact predicates.
+  return CGAL::do_intersect(K::Segment_2(a, b), K::Segment_2(c, d));
+}
+}  // namespace
+
+Mesh segment_mesh(const std::vector<double>& x) {
+  Mesh m;
+  m.dim = 1;
+  std::vector<int> order(x.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return x[a] < x[b]; });
+  for (std::size_t k = 1; k < order.size(); ++k) m.cells.push_back({order[k - 1], order[k], -1});
+  return m;
+}
+
+Mesh delaunay_mesh(const std::vector<double>& x, const std::vector<double>& y,
+                   const VirtualOptions& opts) {
+  Mesh m;
+  m.dim = 2;
+  std::vector<std::pair<Point, int>> pts;
+  pts.reserve(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) pts.emplace_back(Point(x[i], y[i]), int(i));
+  Delaunay dt(pts.begin(), pts.end());
+
+  // Cocircular quads (square lattices): CGAL's choice depends on insertion order. Flip them to
+  // an alternating pattern: the diagonal through the quad's lower-left corner where
+  // floor(cx/w) + floor(cy/h) is even (w, h: the quad's bounding-box size), the other one where odd.
+  std::vector<std::pair<Delaunay::Vertex_handle, Delaunay::Vertex_handle>> to_flip;
+  for (auto e = dt.finite_edges_begin(); e != dt.finite_edges_end(); ++e) {
+    auto f = e->first;
+    const int i = e->second;
+    auto g = f->neighbor(i);
+    if (dt.is_infinite(f) || dt.is_infinite(g)) continue;
+    auto va = f->vertex(f->cw(i)), vb = f->vertex(f->ccw(i));
+    auto vc = f->vertex(i), vd = g->vertex(g->index(f));
+    if (dt.side_of_oriented_circle(f, vd->point()) != CGAL::ON_ORIENTED_BOUNDARY) continue;
+    const Point pa = va->point(), pb = vb->point(), pc = vc->point(), pd = vd->point();
+    const double x0 = std::min({pa.x(), pb.x(), pc.x(), pd.x()});
+    const double x1 = std::max({pa.x(), pb.x(), pc.x(), pd.x()});
+    const double y0 = std::min({pa.y(), pb.y(), pc.y(), pd.y()});
+    const double y1 = std::max({pa.y(), pb.y(), pc.y(), pd.y()});
+    const double w = x1 - x0, h = y1 - y0;
+    if (!(w > 0 && h > 0)) continue;
+    const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
+    const long parity = long(std::floor(cx / w)) + long(std::floor(cy / h));
+    // Current diagonal a-b is "rising" (lower-left to upper-right) when dx*dy > 0.
+    const bool rising = (pb.x() - pa.x()) * (pb.y() - pa.y()) > 0;
+    const bool want_rising = (parity % 2 + 2) % 2 == 0;
+    if (rising != want_rising) to_flip.emplace_back(va, vb);
+  }
+  for (auto& [va, vb] : to_flip) {
+    Delaunay::Face_handle f;
+    int i;
+    if (dt.is_edge(va, vb, f, i)) dt.flip(f, i);
+  }
+
+  std::vector<Point> bar_a, bar_b;
+  for (const auto& b : opts.barriers) {
+    bar_a.emplace_back(b[0], b[1]);
+    bar_b.emplace_back(b[2], b[3]);
+  }
+  const double max_edge2 = opts.max_edge * opts.max_edge;
+  for (auto f = dt.finite_faces_begin(); f != dt.finite_faces_end(); ++f) {
+    std::array<int, 3> c{f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()};
+    bool keep = true;
+    for (int k = 0; k < 3 && keep; ++k) {
+      const Point& p = f->vertex(k)->point();
+      const Point& q = f->vertex((k + 1) % 3)->point();
+      if (CGAL::squared_distance(p, q) > max_edge2) keep = false;
+      for (std::size_t b = 0; b < bar_a.size() && keep; ++b)
+        if (segments_cross(p, q, bar_a[b], bar_b[b])) keep = false;
+    }
+    if (keep)
+      m.cells.push_back(c);
+    else
+      ++m.dropped;
+  }
+  // Fixed order whatever CGAL's internal order: sort by vertex indices.
+  for (auto& c : m.cells) {
+    // rotate so the smallest index comes first (keeps the orientation)
+    auto it = std::min_element(c.begin(), c.end());
+    std::rotate(c.begin(), it, c.end());
+  }
+  std::sort(m.cells.begin(), m.cells.end());
+  return m;
+}
+
+void generate_layout(const ParticleLayout& L, std::vector<double>& x, std::vector<double>& y) {
+  x.clear();
+  y.clear();
+  const int nx = L.count[0], ny = L.dim() == 2 ? L.count[1] : 1;
+  std::mt19937_64 rng(L.seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double dx = L.spacing(0), dy = L.dim() == 2 ? L.spacing(1) : 0;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const double xi = double(i) / (nx - 1);
+      double px = L.origin[0] + L.size[0] * (xi + L.grading / (2 * M_PI) * std::sin(2 * M_PI * xi));
+      double py = L.dim() == 2 ? L.origin[1] + j * dy : 0.0;
+      // Jitter interior particles only, so the boundary lines stay straight.
+      const bool interior_x = i > 0 && i < nx - 1;
+      const bool interior_y = L.dim() == 1 || (j > 0 && j < ny - 1);
+      if (L.jitter > 0) {
+        const double ox = u(rng), oy = u(rng);
+        if (interior_x && interior_y) {
+          px += L.jitter * dx * ox;
+          if (L.dim() == 2) py += L.jitter * dy * oy;
+        }
+      }
+      x.push_back(px);
+      y.push_back(py);
+    }
+}
+
+}  // namespace tsph

@@ -1,0 +1,44 @@
+#pragma once
+// The host-side initial state of a scene: real particles from the layout, the virtual cells,
+// volumes and masses, initial fields, and the boundary prescriptions (docs/numerics.md).
+#include <array>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "tsph/scene.hpp"
+#include "tsph/triangulation.hpp"
+
+namespace tsph {
+
+/// The union of the prescriptions of the groups a particle belongs to.
+struct BoundaryCombination {
+  int mask = 0;             // bit k: Component k prescribed
+  int traction_axis = -1;   // normal axis of a traction edge (0: x, 1: y), -1: none
+  std::array<TimeFunction, COMPONENTS> f;
+  std::vector<int> groups;  // indices into Scene::boundaries
+  bool prescribes(Component c) const { return mask & (1 << int(c)); }
+};
+
+struct InitialState {
+  int dim = 1;
+  std::vector<double> x, y;                         // positions
+  std::array<std::vector<double>, COMPONENTS> field;  // indexed by Component
+  std::vector<double> volume, mass;
+  std::vector<int> combination;                    // per particle, -1: interior
+  std::vector<BoundaryCombination> combinations;
+  std::vector<std::size_t> group_sizes;            // per Scene::boundaries entry
+  Mesh mesh;
+  std::size_t size() const { return x.size(); }
+};
+
+/// Cell measures (1D length, 2D signed area) and real volumes (a share of each incident cell).
+std::vector<double> cell_measures(const Mesh& mesh, const std::vector<double>& x,
+                                  const std::vector<double>& y);
+std::vector<double> real_volumes(const Mesh& mesh, const std::vector<double>& measures,
+                                 std::size_t n_real);
+
+/// Builds the initial state; throws SceneError for an empty group or conflicting prescriptions.
+InitialState build_initial_state(const Scene& scene);
+
+}  // namespace tsph

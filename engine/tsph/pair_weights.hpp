@@ -1,0 +1,111 @@
+#pragma once
+// Per-pair operator weights between a target set and a source set (kernels/corrected_operators):
+// the neighbour list, a_J and g̃_J per pair, G per target. Computed once for fixed particles,
+// every step for moving ones.
+#include <Kokkos_Core.hpp>
+
+#include <climits>
+#include <cstdint>
+
+#include "tsph/cell_list.hpp"
+#include "tsph/corrected_operators.hpp"
+#include "tsph/cubic_spline.hpp"
+
+namespace tsph {
+
+template <int Dim, class Scalar, class MemorySpace>
+struct PairWeights {
+  NeighbourList<MemorySpace> list;
+  Kokkos::View<Scalar*, MemorySpace> a;                   // per pair: value weight
+  Kokkos::Array<Kokkos::View<Scalar*, MemorySpace>, Dim> g;  // per pair: corrected gradient weight
+  Kokkos::Array<Kokkos::View<Scalar*, MemorySpace>, Dim> big_g;  // per target: G = Σ g̃
+};
+
+/// How a weight computation went: the first target with a singular correction matrix (or -1),
+/// and how many targets fell back from FPM to Shepard.
+struct WeightReport {
+  int singular_target = -1;
+  int singular_neighbours = 0;
+  int fpm_fallbacks = 0;
+};
+
+template <int Dim, class Scalar, class ExecSpace>
+WeightReport compute_pair_weights(
+    const ExecSpace& exec, const Kokkos::Array<Kokkos::View<Scalar*, typename ExecSpace::memory_space>, Dim>& tgt,
+    std::size_t n_targets,
+    const Kokkos::Array<Kokkos::View<Scalar*, typename ExecSpace::memory_space>, Dim>& src,
+    const Kokkos::View<Scalar*, typename ExecSpace::memory_space>& src_volume, std::size_t n_sources,
+    Scalar radius, ValueRule rule, PairWeights<Dim, Scalar, typename ExecSpace::memory_space>& out) {
+  using Mem = typename ExecSpace::memory_space;
+  Kokkos::Profiling::pushRegion("tsph::weights");
+  out.list = find_neighbours<Dim, Scalar>(exec, tgt, n_targets, src, n_sources, radius);
+  const std::size_t pairs = out.list.pairs();
+  if (out.a.extent(0) != pairs) {
+    out.a = Kokkos::View<Scalar*, Mem>(Kokkos::view_alloc("tsph::weights::a", Kokkos::WithoutInitializing), pairs);
+    for (int d = 0; d < Dim; ++d)
+      out.g[d] = Kokkos::View<Scalar*, Mem>(Kokkos::view_alloc("tsph::weights::g", Kokkos::WithoutInitializing), pairs);
+  }
+  if (out.big_g[0].extent(0) != n_targets)
+    for (int d = 0; d < Dim; ++d) out.big_g[d] = Kokkos::View<Scalar*, Mem>("tsph::weights::G", n_targets);
+
+  const CubicSpline<Dim, Scalar> kernel(radius);
+  const auto off = out.list.offsets;
+  const auto idx = out.list.indices;
+  const auto wa = out.a;
+  const auto wg = out.g;
+  const auto bg = out.big_g;
+  const auto vol = src_volume;
+  Kokkos::View<int, Mem> first_singular("tsph::weights::first_singular");
+  Kokkos::View<int, Mem> fallbacks("tsph::weights::fallbacks");
+  Kokkos::deep_copy(exec, first_singular, INT_MAX);
+
+  Kokkos::parallel_for(
+      "tsph::weights::compute", Kokkos::RangePolicy<ExecSpace>(exec, 0, n_targets),
+      KOKKOS_LAMBDA(const int t) {
+        // Pass 1: the moments. Pass 2: the weights. (w, g) are cheap to recompute.
+        auto pair_terms = [&](std::int64_t p, Scalar& w, Scalar (&g)[Dim], Scalar (&r)[Dim]) {
+          const int s = idx(p);
+          Scalar r2 = 0;
+          for (int d = 0; d < Dim; ++d) {
+            r[d] = src[d](s) - tgt[d](t);
+            r2 += r[d] * r[d];
+          }
+          const Scalar dist = Kokkos::Experimental::sqrt(r2);
+          w = kernel.value(dist) * vol(s);
+          kernel.gradient(r, dist, g);
+          for (int d = 0; d < Dim; ++d) g[d] *= vol(s);
+        };
+        Moments<Dim, Scalar> mo;
+        for (std::int64_t p = off(t); p < off(t + 1); ++p) {
+          Scalar w, g[Dim], r[Dim];
+          pair_terms(p, w, g, r);
+          mo.add(w, g, r);
+        }
+        const TargetCorrection<Dim, Scalar> c = make_correction<Dim, Scalar>(mo, rule);
+        if (c.singular) Kokkos::atomic_fetch_min(&first_singular(), t);
+        if (c.fpm_fallback) Kokkos::atomic_increment(&fallbacks());
+        for (int d = 0; d < Dim; ++d) bg[d](t) = c.big_g[d];
+        for (std::int64_t p = off(t); p < off(t + 1); ++p) {
+          Scalar w, g[Dim], r[Dim], gt[Dim];
+          pair_terms(p, w, g, r);
+          wa(p) = c.value_weight(w, g);
+          c.gradient_weight(g, gt);
+          for (int d = 0; d < Dim; ++d) wg[d](p) = gt[d];
+        }
+      });
+  WeightReport report;
+  int first = 0;
+  Kokkos::deep_copy(exec, first, first_singular);
+  Kokkos::deep_copy(exec, report.fpm_fallbacks, fallbacks);
+  exec.fence();
+  if (first != INT_MAX) {
+    report.singular_target = first;
+    auto o = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(),
+                                                 Kokkos::subview(off, Kokkos::make_pair(first, first + 2)));
+    report.singular_neighbours = int(o(1) - o(0));
+  }
+  Kokkos::Profiling::popRegion();
+  return report;
+}
+
+}  // namespace tsph

@@ -1,0 +1,24 @@
+#pragma once
+// Running a scene end to end: initial state, the solver instantiation the scene's dimension and
+// effects call for, probes, energy, snapshots, analytic errors, summary.json.
+#include <string>
+
+#include "tsph/output.hpp"
+#include "tsph/scene.hpp"
+
+namespace tsph {
+
+struct RunOptions {
+  std::string out_dir = "out";
+  bool write_files = true;
+  int guard_every = 10;  // steps between blow-up checks
+};
+
+/// Runs the scene; on a blow-up or a singular operator writes what it had and the failure into
+/// the summary (status "failed") and returns it. Throws SceneError for an invalid set-up.
+RunSummary run_scene(const Scene& scene, const RunOptions& options);
+
+/// Time step of a scene: dt_s, or courant · Δx_min / c.
+double scene_dt(const Scene& scene);
+
+}  // namespace tsph

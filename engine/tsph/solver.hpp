@@ -1,0 +1,509 @@
+#pragma once
+// The UL-TSPH time loop on Kokkos (method.md §4-§6, docs/numerics.md): real and virtual
+// particle sets, per-pair weights, both Taylor steps, prescribed values, moving particles.
+// Templated on dimension, scalar type, the scene's effects and the execution space; one
+// instantiation per run, chosen once at the start (engine/src/run.cpp).
+#include <Kokkos_Core.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "tsph/corrected_operators.hpp"
+#include "tsph/elasticity.hpp"
+#include "tsph/initial_state.hpp"
+#include "tsph/pair_weights.hpp"
+#include "tsph/particle_set.hpp"
+#include "tsph/scene.hpp"
+#include "tsph/taylor_step.hpp"
+
+namespace tsph {
+
+/// The scene's effects as compile-time flags (the user's "simulate only what a scene needs").
+template <bool MovingParticles, bool Jaumann>
+struct EffectSet {
+  static constexpr bool moving_particles = MovingParticles;
+  static constexpr bool jaumann = Jaumann;
+};
+
+/// A stop the run cannot recover from (singular operator, blow-up): what, where, when.
+struct RunFailure : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// Maps a prescribable Component to the field it sets: velocity axis (>= 0) or stress (Voigt).
+template <int Dim>
+struct ComponentField {
+  static constexpr bool in_dim(int k) {
+    return Dim == 2 || k == int(Component::VelocityX) || k == int(Component::StressXX);
+  }
+  static constexpr bool is_velocity(int k) { return k <= int(Component::VelocityY); }
+  static constexpr int index(int k) {
+    return k <= int(Component::VelocityY) ? k : k - int(Component::StressXX);
+  }
+};
+
+template <int Dim, class Scalar, class Effects, class ExecSpace>
+class Solver {
+ public:
+  using Mem = typename ExecSpace::memory_space;
+  using Set = ParticleSet<Dim, Scalar, Mem>;
+  using Field = Kokkos::View<Scalar*, Mem>;
+  static constexpr int NS = voigt_size(Dim);
+  static constexpr int CORNERS = Dim + 1;
+
+  Solver(const Scene& scene, const InitialState& init, double dt, ExecSpace exec = ExecSpace())
+      : scene_(scene), exec_(exec), dt_(dt) {
+    const auto& m = scene.material;
+    law_ = m.model == MaterialModel::Bar1D
+               ? Elasticity<Dim, Scalar>::bar(Scalar(m.youngs_modulus))
+               : m.model == MaterialModel::PlaneStress
+                     ? Elasticity<Dim, Scalar>::plane_stress(Scalar(m.youngs_modulus),
+                                                             Scalar(m.poisson_ratio))
+                     : Elasticity<Dim, Scalar>::plane_strain(Scalar(m.youngs_modulus),
+                                                             Scalar(m.poisson_ratio));
+    const double nu = m.poisson_ratio, E = m.youngs_modulus;
+    if (m.model == MaterialModel::PlaneStrain) {
+      nu_bar_ = Scalar(nu / (1 - nu));
+      e_bar_ = Scalar(E / (1 - nu * nu));
+    } else {
+      nu_bar_ = Scalar(nu);
+      e_bar_ = Scalar(E);
+    }
+    radius_ = Scalar(scene.kernel.support_ratio * scene.min_spacing());
+    if (!scene.kernel.correction) {
+      real_rule_ = virtual_rule_ = ValueRule::Plain;
+    } else if (scene.kernel.fi == FiChoice::Paper) {
+      real_rule_ = virtual_rule_ = ValueRule::Shepard;
+    } else {
+      real_rule_ = ValueRule::Fpm;
+      virtual_rule_ = ValueRule::Shepard;  // not used for values: cell-vertex averages instead
+    }
+    vertex_values_ = scene.kernel.correction && scene.kernel.fi == FiChoice::LinearExact;
+    upload(init);
+    update_geometry();
+    update_weights();
+  }
+
+  // ---- state ------------------------------------------------------------------------------
+  const Set& real() const { return real_; }
+  const Set& virtuals() const { return virt_; }
+  Kokkos::Array<Field, Dim> displacement() const { return disp_; }
+  double time() const { return t_; }
+  long step_count() const { return step_; }
+  double dt() const { return dt_; }
+  std::size_t real_count() const { return real_.size(); }
+  std::size_t virtual_count() const { return virt_.size(); }
+  std::size_t pair_count() const { return to_virtual_.list.pairs() + to_real_.list.pairs(); }
+  int fpm_fallbacks() const { return fpm_fallbacks_; }
+  const std::vector<std::string>& log() const { return log_; }
+
+  /// One time step tⁿ → tⁿ⁺¹.
+  void step() {
+    Kokkos::Profiling::pushRegion("tsph::step");
+    // Times as products, not running sums, so a switch at k·Δt lands on step k (§5.8).
+    const double t_half = t0_ + (double(step_) + 0.5) * dt_, t_full = t0_ + double(step_ + 1) * dt_;
+    update_prescribed(t_half, t_full);
+    step1();
+    step2();
+    if constexpr (Effects::moving_particles) {
+      update_geometry();
+      update_weights();
+    }
+    t_ = t_full;
+    ++step_;
+    Kokkos::Profiling::popRegion();
+  }
+
+  /// Kinetic and strain energy of the real particles (method.md §1), per unit area/section.
+  std::pair<double, double> energy() const {
+    const auto v = real_.velocities();
+    const auto s = real_.stresses();
+    const auto m = real_.mass();
+    const auto vol = real_.volume();
+    const auto law = law_;
+    double kin = 0, strain = 0;
+    Kokkos::parallel_reduce(
+        "tsph::diagnostics::energy", Kokkos::RangePolicy<ExecSpace>(exec_, 0, real_.size()),
+        KOKKOS_LAMBDA(const int i, double& k, double& e) {
+          Scalar v2 = 0;
+          for (int d = 0; d < Dim; ++d) v2 += v[d](i) * v[d](i);
+          Scalar si[NS];
+          for (int c = 0; c < NS; ++c) si[c] = s[c](i);
+          k += 0.5 * double(m(i) * v2);
+          e += double(vol(i) * law.energy_density(si));
+        },
+        kin, strain);
+    return {kin, strain};
+  }
+
+  /// First real particle with a non-finite velocity, stress or position: throws RunFailure.
+  void check_finite() const {
+    const auto v = real_.velocities();
+    const auto s = real_.stresses();
+    const auto x = real_.positions();
+    int bad = INT_MAX;
+    Kokkos::parallel_reduce(
+        "tsph::guard::finite", Kokkos::RangePolicy<ExecSpace>(exec_, 0, real_.size()),
+        KOKKOS_LAMBDA(const int i, int& first) {
+          bool ok = true;
+          for (int d = 0; d < Dim; ++d) ok = ok && Kokkos::Experimental::isfinite(v[d](i)) &&
+                                             Kokkos::Experimental::isfinite(x[d](i));
+          for (int c = 0; c < NS; ++c) ok = ok && Kokkos::Experimental::isfinite(s[c](i));
+          if (!ok && i < first) first = i;
+        },
+        Kokkos::Min<int>(bad));
+    if (bad == INT_MAX) return;
+    auto h = real_.to_host();
+    std::string what;
+    const char* axis[3] = {"x", "y", "z"};
+    for (int d = 0; d < Dim && what.empty(); ++d)
+      if (!std::isfinite(double(h.velocity(d)(bad)))) what = std::string("velocity_") + axis[d];
+    for (int c = 0; c < NS && what.empty(); ++c)
+      if (!std::isfinite(double(h.stress(c)(bad)))) what = "stress component " + std::to_string(c);
+    if (what.empty()) what = "position";
+    throw RunFailure("blow-up at step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
+                     " s): " + what + " of real particle " + std::to_string(bad) + " at " +
+                     position_text(h, bad) + " is not finite");
+  }
+
+ private:
+  static std::string position_text(const typename Set::host_mirror_type& h, int i) {
+    std::string s = "(";
+    for (int d = 0; d < Dim; ++d) s += (d ? ", " : "") + std::to_string(double(h.position(d)(i)));
+    return s + ")";
+  }
+
+  void upload(const InitialState& init) {
+    const std::size_t n = init.size(), nc = init.mesh.cells.size();
+    real_ = Set("real", n);
+    virt_ = Set("virtual", nc);
+    auto h = real_.to_host();
+    for (std::size_t i = 0; i < n; ++i) {
+      h.position(0)(i) = Scalar(init.x[i]);
+      if constexpr (Dim == 2) h.position(1)(i) = Scalar(init.y[i]);
+      for (int k = 0; k < COMPONENTS; ++k) {
+        if (!ComponentField<Dim>::in_dim(k)) continue;
+        const int f = ComponentField<Dim>::index(k);
+        if (ComponentField<Dim>::is_velocity(k))
+          h.velocity(f)(i) = Scalar(init.field[k][i]);
+        else
+          h.stress(f)(i) = Scalar(init.field[k][i]);
+      }
+      h.mass()(i) = Scalar(init.mass[i]);
+      h.volume()(i) = Scalar(init.volume[i]);
+      h.group()(i) = init.combination[i];
+    }
+    real_.copy_from(h);
+    for (int d = 0; d < Dim; ++d) disp_[d] = Field("tsph::real::displacement", n);
+
+    cells_ = Kokkos::View<int* [3], Mem>("tsph::virtual::cells", nc);
+    auto hc = Kokkos::create_mirror_view(cells_);
+    for (std::size_t c = 0; c < nc; ++c)
+      for (int k = 0; k < 3; ++k) hc(c, k) = init.mesh.cells[c][k];
+    Kokkos::deep_copy(cells_, hc);
+    // Incident cells of every real particle (CSR), for the volumes: gather, not scatter.
+    std::vector<int> count(n + 1, 0);
+    for (std::size_t c = 0; c < nc; ++c)
+      for (int k = 0; k < CORNERS; ++k) ++count[init.mesh.cells[c][k] + 1];
+    for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
+    incident_offsets_ = Kokkos::View<int*, Mem>("tsph::real::incident_offsets", n + 1);
+    incident_ = Kokkos::View<int*, Mem>("tsph::real::incident", count[n]);
+    auto ho = Kokkos::create_mirror_view(incident_offsets_);
+    auto hi = Kokkos::create_mirror_view(incident_);
+    std::vector<int> fill(count.begin(), count.end() - 1);
+    for (std::size_t i = 0; i <= n; ++i) ho(i) = count[i];
+    for (std::size_t c = 0; c < nc; ++c)
+      for (int k = 0; k < CORNERS; ++k) hi(fill[init.mesh.cells[c][k]]++) = int(c);
+    Kokkos::deep_copy(incident_offsets_, ho);
+    Kokkos::deep_copy(incident_, hi);
+
+    // Prescription tables: per combination, a mask, a traction axis and two rows of values.
+    combos_ = init.combinations;
+    const std::size_t ncomb = std::max<std::size_t>(1, combos_.size());
+    mask_ = Kokkos::View<int*, Mem>("tsph::boundary::mask", ncomb);
+    traction_ = Kokkos::View<int*, Mem>("tsph::boundary::traction_axis", ncomb);
+    at_half_ = Kokkos::View<Scalar* [COMPONENTS], Mem>("tsph::boundary::at_half", ncomb);
+    at_full_ = Kokkos::View<Scalar* [COMPONENTS], Mem>("tsph::boundary::at_full", ncomb);
+    at_half_host_ = Kokkos::create_mirror_view(at_half_);
+    at_full_host_ = Kokkos::create_mirror_view(at_full_);
+    auto hm = Kokkos::create_mirror_view(mask_);
+    auto ht = Kokkos::create_mirror_view(traction_);
+    for (std::size_t c = 0; c < combos_.size(); ++c) {
+      hm(c) = combos_[c].mask;
+      ht(c) = Dim == 2 ? combos_[c].traction_axis : -1;
+    }
+    Kokkos::deep_copy(mask_, hm);
+    Kokkos::deep_copy(traction_, ht);
+  }
+
+  /// Prescribed values at t^{n+½} and t^{n+1} (host-evaluated time functions, tiny tables).
+  void update_prescribed(double t_half, double t_full) {
+    for (std::size_t c = 0; c < combos_.size(); ++c)
+      for (int k = 0; k < COMPONENTS; ++k) {
+        const bool on = combos_[c].prescribes(Component(k));
+        at_half_host_(c, k) = on ? Scalar(combos_[c].f[k](t_half)) : Scalar(0);
+        at_full_host_(c, k) = on ? Scalar(combos_[c].f[k](t_full)) : Scalar(0);
+      }
+    Kokkos::deep_copy(exec_, at_half_, at_half_host_);
+    Kokkos::deep_copy(exec_, at_full_, at_full_host_);
+  }
+
+  /// Virtual positions (cell centroids) and volumes (cell measures); real volumes (method.md §6).
+  void update_geometry() {
+    Kokkos::Profiling::pushRegion("tsph::geometry");
+    const auto x = real_.positions();
+    const auto vx = virt_.positions();
+    const auto vvol = virt_.volume();
+    const auto cells = cells_;
+    Kokkos::View<int, Mem> inverted("tsph::geometry::inverted");
+    Kokkos::deep_copy(exec_, inverted, INT_MAX);
+    Kokkos::parallel_for(
+        "tsph::geometry::virtual", Kokkos::RangePolicy<ExecSpace>(exec_, 0, virt_.size()),
+        KOKKOS_LAMBDA(const int c) {
+          Scalar measure;
+          if constexpr (Dim == 1) {
+            const int a = cells(c, 0), b = cells(c, 1);
+            vx[0](c) = Scalar(0.5) * (x[0](a) + x[0](b));
+            measure = x[0](b) - x[0](a);
+            if (measure < 0) measure = -measure;
+          } else {
+            const int a = cells(c, 0), b = cells(c, 1), d = cells(c, 2);
+            for (int k = 0; k < Dim; ++k) vx[k](c) = (x[k](a) + x[k](b) + x[k](d)) / 3;
+            measure = Scalar(0.5) * ((x[0](b) - x[0](a)) * (x[1](d) - x[1](a)) -
+                                     (x[0](d) - x[0](a)) * (x[1](b) - x[1](a)));
+          }
+          if (!(measure > 0)) Kokkos::atomic_fetch_min(&inverted(), c);
+          vvol(c) = measure;
+        });
+    const auto rvol = real_.volume();
+    const auto io = incident_offsets_;
+    const auto inc = incident_;
+    Kokkos::parallel_for(
+        "tsph::geometry::real_volume", Kokkos::RangePolicy<ExecSpace>(exec_, 0, real_.size()),
+        KOKKOS_LAMBDA(const int i) {
+          Scalar v = 0;
+          for (int k = io(i); k < io(i + 1); ++k) v += vvol(inc(k));
+          rvol(i) = v / CORNERS;
+        });
+    int first = 0;
+    Kokkos::deep_copy(exec_, first, inverted);
+    exec_.fence();
+    Kokkos::Profiling::popRegion();
+    if (first != INT_MAX)
+      throw RunFailure("at step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
+                       " s): virtual cell " + std::to_string(first) +
+                       " is inverted or degenerate (particles crossed)");
+  }
+
+  void update_weights() {
+    report(compute_pair_weights<Dim, Scalar>(exec_, virt_.positions(), virt_.size(),
+                                             real_.positions(), real_.volume(), real_.size(),
+                                             radius_, virtual_rule_, to_virtual_),
+           virt_, "virtual");
+    const auto r = compute_pair_weights<Dim, Scalar>(exec_, real_.positions(), real_.size(),
+                                                     virt_.positions(), virt_.volume(),
+                                                     virt_.size(), radius_, real_rule_, to_real_);
+    report(r, real_, "real");
+    fpm_fallbacks_ = r.fpm_fallbacks;
+  }
+
+  void report(const WeightReport& r, const Set& set, const char* which) const {
+    if (r.singular_target < 0) return;
+    auto h = set.to_host();
+    throw RunFailure(std::string("at step ") + std::to_string(step_) + ": the correction matrix of " +
+                     which + " particle " + std::to_string(r.singular_target) + " at " +
+                     position_text(h, r.singular_target) + " is singular or badly conditioned (" +
+                     std::to_string(r.singular_neighbours) +
+                     " neighbours): raise kernel.support_ratio or check the particle layout");
+  }
+
+  /// Step 1: real at tⁿ → virtual at t^{n+½} (method.md §4).
+  void step1() {
+    const auto rv = real_.velocities();
+    const auto rs = real_.stresses();
+    const auto rm = real_.mass();
+    const auto rvol = real_.volume();
+    const auto vv = virt_.velocities();
+    const auto vs = virt_.stresses();
+    const auto off = to_virtual_.list.offsets;
+    const auto idx = to_virtual_.list.indices;
+    const auto wa = to_virtual_.a;
+    const auto wg = to_virtual_.g;
+    const auto bg = to_virtual_.big_g;
+    const auto cells = cells_;
+    const auto law = law_;
+    const bool vertex_values = vertex_values_;
+    const Scalar tau = Scalar(0.5 * dt_);
+    Kokkos::parallel_for(
+        "tsph::taylor::step1", Kokkos::RangePolicy<ExecSpace>(exec_, 0, virt_.size()),
+        KOKKOS_LAMBDA(const int k) {
+          Scalar fv[Dim] = {}, fs[NS] = {}, frho = 0;  // Σ a f
+          Scalar gv[Dim][Dim] = {}, gs[NS][Dim] = {};  // Σ g̃ f
+          for (std::int64_t p = off(k); p < off(k + 1); ++p) {
+            const int j = idx(p);
+            const Scalar a = wa(p);
+            Scalar g[Dim];
+            for (int b = 0; b < Dim; ++b) g[b] = wg[b](p);
+            for (int d = 0; d < Dim; ++d) {
+              const Scalar f = rv[d](j);
+              fv[d] += a * f;
+              for (int b = 0; b < Dim; ++b) gv[d][b] += g[b] * f;
+            }
+            for (int c = 0; c < NS; ++c) {
+              const Scalar f = rs[c](j);
+              fs[c] += a * f;
+              for (int b = 0; b < Dim; ++b) gs[c][b] += g[b] * f;
+            }
+            frho += a * rm(j) / rvol(j);
+          }
+          if (vertex_values) {  // linear-exact value at a cell centroid: the vertex average
+            for (int d = 0; d < Dim; ++d) fv[d] = 0;
+            for (int c = 0; c < NS; ++c) fs[c] = 0;
+            frho = 0;
+            for (int q = 0; q < CORNERS; ++q) {
+              const int j = cells(k, q);
+              for (int d = 0; d < Dim; ++d) fv[d] += rv[d](j) / CORNERS;
+              for (int c = 0; c < NS; ++c) fs[c] += rs[c](j) / CORNERS;
+              frho += rm(j) / rvol(j) / CORNERS;
+            }
+          }
+          Scalar L[Dim][Dim], gsd[NS][Dim], div[Dim];
+          for (int a = 0; a < Dim; ++a)
+            for (int b = 0; b < Dim; ++b) L[a][b] = gv[a][b] - fv[a] * bg[b](k);
+          for (int c = 0; c < NS; ++c)
+            for (int b = 0; b < Dim; ++b) gsd[c][b] = gs[c][b] - fs[c] * bg[b](k);
+          stress_divergence<Dim, Scalar>(gsd, div);
+          Scalar v[Dim], s[NS];
+          for (int d = 0; d < Dim; ++d) v[d] = fv[d];
+          for (int c = 0; c < NS; ++c) s[c] = fs[c];
+          taylor_update<Dim, Scalar, Effects::jaumann>(law, L, div, 1 / frho, fs, tau, v, s);
+          for (int d = 0; d < Dim; ++d) vv[d](k) = v[d];
+          for (int c = 0; c < NS; ++c) vs[c](k) = s[c];
+        });
+  }
+
+  /// Step 2: virtual at t^{n+½} → real at tⁿ⁺¹, prescribed values, positions (method.md §4-§6).
+  void step2() {
+    const auto rx = real_.positions();
+    const auto rv = real_.velocities();
+    const auto rs = real_.stresses();
+    const auto rm = real_.mass();
+    const auto rvol = real_.volume();
+    const auto grp = real_.group();
+    const auto vv = virt_.velocities();
+    const auto vs = virt_.stresses();
+    const auto off = to_real_.list.offsets;
+    const auto idx = to_real_.list.indices;
+    const auto wa = to_real_.a;
+    const auto wg = to_real_.g;
+    const auto bg = to_real_.big_g;
+    const auto mask = mask_;
+    const auto traction = traction_;
+    const auto half = at_half_;
+    const auto full = at_full_;
+    const auto disp = disp_;
+    const auto law = law_;
+    const Scalar nu_bar = nu_bar_, e_bar = e_bar_;
+    const Scalar dt = Scalar(dt_);
+    Kokkos::parallel_for(
+        "tsph::taylor::step2", Kokkos::RangePolicy<ExecSpace>(exec_, 0, real_.size()),
+        KOKKOS_LAMBDA(const int i) {
+          Scalar fv[Dim] = {}, fs[NS] = {};
+          Scalar gv[Dim][Dim] = {}, gs[NS][Dim] = {};
+          for (std::int64_t p = off(i); p < off(i + 1); ++p) {
+            const int k = idx(p);
+            const Scalar a = wa(p);
+            Scalar g[Dim];
+            for (int b = 0; b < Dim; ++b) g[b] = wg[b](p);
+            for (int d = 0; d < Dim; ++d) {
+              const Scalar f = vv[d](k);
+              fv[d] += a * f;
+              for (int b = 0; b < Dim; ++b) gv[d][b] += g[b] * f;
+            }
+            for (int c = 0; c < NS; ++c) {
+              const Scalar f = vs[c](k);
+              fs[c] += a * f;
+              for (int b = 0; b < Dim; ++b) gs[c][b] += g[b] * f;
+            }
+          }
+          const int combo = grp(i);
+          const int m = combo >= 0 ? mask(combo) : 0;
+          // §5.2: prescribed values at t^{n+½} stand for f_I.
+          for (int q = 0; q < COMPONENTS; ++q) {
+            if (!(m & (1 << q)) || !ComponentField<Dim>::in_dim(q)) continue;
+            if (ComponentField<Dim>::is_velocity(q))
+              fv[ComponentField<Dim>::index(q)] = half(combo, q);
+            else
+              fs[ComponentField<Dim>::index(q)] = half(combo, q);
+          }
+          Scalar L[Dim][Dim], gsd[NS][Dim], div[Dim];
+          for (int a = 0; a < Dim; ++a)
+            for (int b = 0; b < Dim; ++b) L[a][b] = gv[a][b] - fv[a] * bg[b](i);
+          for (int c = 0; c < NS; ++c)
+            for (int b = 0; b < Dim; ++b) gsd[c][b] = gs[c][b] - fs[c] * bg[b](i);
+          stress_divergence<Dim, Scalar>(gsd, div);
+          Scalar v_old[Dim], s_old[NS], v[Dim], s[NS];
+          for (int d = 0; d < Dim; ++d) v[d] = v_old[d] = rv[d](i);
+          for (int c = 0; c < NS; ++c) s[c] = s_old[c] = rs[c](i);
+          taylor_update<Dim, Scalar, Effects::jaumann>(law, L, div, rvol(i) / rm(i), fs, dt, v, s);
+          if constexpr (Dim == 2) {
+            // §5.4 traction edge: σ_tt by the constrained law, since d_nn is not computable.
+            const int axis = combo >= 0 ? traction(combo) : -1;
+            if (axis >= 0) {
+              const int nn = axis == 0 ? voigt::XX : voigt::YY;
+              const int tt = axis == 0 ? voigt::YY : voigt::XX;
+              const int tt_comp = int(Component::StressXX) + tt;
+              const int nn_comp = int(Component::StressXX) + nn;
+              if (!(m & (1 << tt_comp))) {
+                const Scalar snn = (m & (1 << nn_comp)) ? full(combo, nn_comp) : s[nn];
+                const int t_axis = 1 - axis;
+                s[tt] = s_old[tt] + nu_bar * (snn - s_old[nn]) + dt * e_bar * L[t_axis][t_axis];
+              }
+            }
+          }
+          // §5.3: overwrite the prescribed components at t^{n+1}.
+          for (int q = 0; q < COMPONENTS; ++q) {
+            if (!(m & (1 << q)) || !ComponentField<Dim>::in_dim(q)) continue;
+            if (ComponentField<Dim>::is_velocity(q))
+              v[ComponentField<Dim>::index(q)] = full(combo, q);
+            else
+              s[ComponentField<Dim>::index(q)] = full(combo, q);
+          }
+          for (int d = 0; d < Dim; ++d) rv[d](i) = v[d];
+          for (int c = 0; c < NS; ++c) rs[c](i) = s[c];
+          // §6: u and (moving particles) x advance by Δt ½(vⁿ + vⁿ⁺¹); fused here, since
+          // step 2 reads no real positions.
+          for (int d = 0; d < Dim; ++d) {
+            const Scalar dx = dt * Scalar(0.5) * (v_old[d] + v[d]);
+            disp[d](i) += dx;
+            if constexpr (Effects::moving_particles) rx[d](i) += dx;
+          }
+        });
+  }
+
+  Scene scene_;
+  ExecSpace exec_;
+  double dt_ = 0, t_ = 0, t0_ = 0;
+  long step_ = 0;
+  Elasticity<Dim, Scalar> law_;
+  Scalar nu_bar_ = 0, e_bar_ = 0, radius_ = 0;
+  ValueRule real_rule_ = ValueRule::Fpm, virtual_rule_ = ValueRule::Shepard;
+  bool vertex_values_ = true;
+  int fpm_fallbacks_ = 0;
+  std::vector<std::string> log_;
+
+  Set real_, virt_;
+  Kokkos::Array<Field, Dim> disp_;
+  Kokkos::View<int* [3], Mem> cells_;
+  Kokkos::View<int*, Mem> incident_offsets_, incident_;
+  PairWeights<Dim, Scalar, Mem> to_virtual_, to_real_;
+  std::vector<BoundaryCombination> combos_;
+  Kokkos::View<int*, Mem> mask_, traction_;
+  Kokkos::View<Scalar* [COMPONENTS], Mem> at_half_, at_full_;
+  typename Kokkos::View<Scalar* [COMPONENTS], Mem>::HostMirror at_half_host_, at_full_host_;
+};
+
+}  // namespace tsph

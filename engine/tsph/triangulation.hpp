@@ -1,0 +1,31 @@
+#pragma once
+// Virtual-particle cells (method.md §6): segments between consecutive real particles in 1D, a
+// CGAL Delaunay triangulation of the real particles in 2D. Host-only: no CGAL in this header.
+#include <array>
+#include <cstddef>
+#include <vector>
+
+#include "tsph/scene.hpp"
+
+namespace tsph {
+
+/// Cells of the virtual particles: 1D {a, b, -1}; 2D triangles {a, b, c}, counter-clockwise.
+struct Mesh {
+  int dim = 1;
+  std::vector<std::array<int, 3>> cells;
+  std::size_t dropped = 0;  // triangles removed by the scene's rules (outside the body)
+};
+
+/// 1D: segments between consecutive particles in increasing x.
+Mesh segment_mesh(const std::vector<double>& x);
+
+/// 2D: Delaunay triangulation of (x, y). Where four points are cocircular (a square lattice) the
+/// diagonal is chosen deterministically, alternating cell by cell. Triangles with an edge longer
+/// than opts.max_edge or crossing one of opts.barriers are dropped and counted.
+Mesh delaunay_mesh(const std::vector<double>& x, const std::vector<double>& y,
+                   const VirtualOptions& opts);
+
+/// Real-particle positions of a layout (host), before any boundary or initial fields.
+void generate_layout(const ParticleLayout& layout, std::vector<double>& x, std::vector<double>& y);
+
+}  // namespace tsph

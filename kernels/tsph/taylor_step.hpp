@@ -1,0 +1,55 @@
+#pragma once
+// The Taylor update shared by both steps (method.md §4):
+//   v ← v + τ (∇·σ)/ρ,   σ ← σ + τ (De:d − S),   S = σ_mid ω − ω σ_mid (Jaumann only),
+// with τ = Δt/2 in step 1 (base values: the interpolated real fields) and τ = Δt in step 2
+// (base values: the real particle's own fields at tⁿ).
+#include <Kokkos_Core.hpp>
+
+#include "tsph/elasticity.hpp"
+#include "tsph/voigt.hpp"
+
+namespace tsph {
+
+/// Rate of deformation in Voigt order (d11, d22, 2 d12) from L_ab = ∂v_a/∂x_b.
+template <int Dim, class Scalar>
+KOKKOS_INLINE_FUNCTION void rate_of_deformation(const Scalar (&L)[Dim][Dim],
+                                                Scalar (&d)[voigt_size(Dim)]) {
+  if constexpr (Dim == 1) {
+    d[0] = L[0][0];
+  } else {
+    d[voigt::XX] = L[0][0];
+    d[voigt::YY] = L[1][1];
+    d[voigt::XY] = L[0][1] + L[1][0];
+  }
+}
+
+/// Divergence (∇·σ)_a = Σ_b ∂σ_ab/∂x_b from the stress gradient gs[c][b] = ∂σ_c/∂x_b (Voigt c).
+template <int Dim, class Scalar>
+KOKKOS_INLINE_FUNCTION void stress_divergence(const Scalar (&gs)[voigt_size(Dim)][Dim],
+                                              Scalar (&div)[Dim]) {
+  for (int a = 0; a < Dim; ++a) {
+    div[a] = 0;
+    for (int b = 0; b < Dim; ++b) div[a] += gs[voigt_index<Dim>(a, b)][b];
+  }
+}
+
+template <int Dim, class Scalar, bool Jaumann>
+KOKKOS_INLINE_FUNCTION void taylor_update(const Elasticity<Dim, Scalar>& law,
+                                          const Scalar (&L)[Dim][Dim], const Scalar (&div)[Dim],
+                                          Scalar inv_rho, const Scalar (&s_mid)[voigt_size(Dim)],
+                                          Scalar tau, Scalar (&v)[Dim],
+                                          Scalar (&s)[voigt_size(Dim)]) {
+  constexpr int NS = voigt_size(Dim);
+  for (int a = 0; a < Dim; ++a) v[a] += tau * div[a] * inv_rho;
+  Scalar d[NS], rate[NS];
+  rate_of_deformation<Dim, Scalar>(L, d);
+  law.stress_rate(d, rate);
+  if constexpr (Jaumann && Dim == 2) {
+    Scalar S[3];
+    jaumann_term<Scalar>(s_mid, Scalar(0.5) * (L[0][1] - L[1][0]), S);
+    for (int c = 0; c < NS; ++c) rate[c] -= S[c];
+  }
+  for (int c = 0; c < NS; ++c) s[c] += tau * rate[c];
+}
+
+}  // namespace tsph

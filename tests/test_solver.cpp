@@ -1,0 +1,212 @@
+// The parallel engine against the serial reference (tests/reference), and OpenMP against Serial
+// bit for bit: random perturbed 1D and 2D particle sets with boundary groups, 50 steps, every
+// effect combination.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "backends.hpp"
+#include "reference/reference_solver.hpp"
+#include "tsph/initial_state.hpp"
+#include "tsph/run.hpp"
+#include "tsph/solver.hpp"
+
+namespace {
+
+using tsph::Component;
+using tsph::Scene;
+using tsph::TimeFunction;
+
+TimeFunction constant(double v) {
+  TimeFunction f;
+  f.value = v;
+  return f;
+}
+
+tsph::SpaceFunction sine(double a, double kx, double ky, double phase) {
+  tsph::SpaceFunction f;
+  f.kind = tsph::SpaceFunction::Kind::Sine;
+  f.value = a;
+  f.vector = {kx, ky};
+  f.phase = phase;
+  return f;
+}
+
+tsph::BoundaryGroup group(const std::string& name, tsph::Selector::Kind kind, double c) {
+  tsph::BoundaryGroup g;
+  g.name = name;
+  g.where.kind = kind;
+  g.where.a = {c, 0, 0, 0};
+  return g;
+}
+
+Scene bar_scene(tsph::FiChoice fi) {
+  Scene s;
+  s.material = {tsph::MaterialModel::Bar1D, 1e4, 0, 10};
+  s.particles.shape = tsph::ParticleShape::Line;
+  s.particles.size = {2.0, 0};
+  s.particles.count = {41, 1};
+  s.particles.jitter = 0.2;
+  s.particles.seed = 7;
+  s.kernel = {2.4, fi, true};
+  s.time.dt = 0.5 * 0.05 / std::sqrt(1e4 / 10);
+  s.initial[int(Component::VelocityX)] = sine(0.01, 2.0, 0, 0.3);
+  s.initial[int(Component::StressXX)] = sine(5.0, 1.3, 0, 0.1);
+  auto left = group("left", tsph::Selector::Kind::LineX, 0.0);
+  TimeFunction step;
+  step.kind = TimeFunction::Kind::Step;
+  step.value = 0.02;
+  step.from = 0;
+  step.to = 20 * s.time.dt;
+  left.prescribed.push_back({Component::VelocityX, step});
+  auto right = group("right", tsph::Selector::Kind::LineX, 2.0);
+  TimeFunction sig;
+  sig.kind = TimeFunction::Kind::Sine;
+  sig.value = 3.0;
+  sig.frequency = 4.0;
+  right.prescribed.push_back({Component::StressXX, sig});
+  s.boundaries = {left, right};
+  return s;
+}
+
+Scene plate_scene(tsph::FiChoice fi) {
+  Scene s;
+  s.material = {tsph::MaterialModel::PlaneStrain, 1e4, 0.3, 10};
+  s.particles.shape = tsph::ParticleShape::Rectangle;
+  s.particles.size = {0.8, 0.6};
+  s.particles.count = {9, 7};
+  s.particles.jitter = 0.2;
+  s.particles.seed = 3;
+  s.kernel = {2.4, fi, true};
+  s.time.dt = 0.4 * 0.1 / s.material.wave_speed();
+  s.initial[int(Component::VelocityX)] = sine(0.02, 3.0, 1.0, 0.2);
+  s.initial[int(Component::VelocityY)] = sine(-0.015, 1.0, 4.0, 0.5);
+  s.initial[int(Component::StressXX)] = sine(4.0, 2.0, 1.5, 0.0);
+  s.initial[int(Component::StressXY)] = sine(2.0, -1.0, 2.5, 0.4);
+  auto bottom = group("bottom", tsph::Selector::Kind::LineY, 0.0);
+  bottom.prescribed = {{Component::VelocityX, constant(0)}, {Component::VelocityY, constant(0)}};
+  auto left = group("left", tsph::Selector::Kind::LineX, 0.0);
+  left.prescribed = {{Component::VelocityX, constant(0)}, {Component::StressXY, constant(0)}};
+  auto top = group("top", tsph::Selector::Kind::LineY, 0.6);
+  TimeFunction ramp;
+  ramp.kind = TimeFunction::Kind::Table;
+  ramp.table = {{0.0, 0.0}, {30 * s.time.dt, 6.0}};
+  top.prescribed = {{Component::StressYY, ramp}, {Component::StressXY, constant(0)}};
+  top.traction = true;
+  top.normal = {0, 1};
+  auto right = group("right", tsph::Selector::Kind::LineX, 0.8);
+  right.prescribed = {{Component::StressXX, constant(0)}, {Component::StressXY, constant(0)}};
+  right.traction = true;
+  right.normal = {1, 0};
+  s.boundaries = {bottom, left, top, right};
+  return s;
+}
+
+tsph::reference::RefState to_reference(const tsph::InitialState& init) {
+  tsph::reference::RefState r;
+  const std::size_t n = init.size();
+  r.x.resize(n);
+  r.v.resize(n);
+  r.u.assign(n, {0, 0});
+  r.sigma.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    r.x[i] = {init.x[i], init.y[i]};
+    r.v[i] = {init.field[int(Component::VelocityX)][i], init.field[int(Component::VelocityY)][i]};
+    r.sigma[i] = {init.field[int(Component::StressXX)][i], init.field[int(Component::StressYY)][i],
+                  init.field[int(Component::StressXY)][i]};
+  }
+  r.mass = init.mass;
+  r.volume = init.volume;
+  return r;
+}
+
+/// Every real-particle field of the engine, in a fixed order, as doubles.
+template <class Solver>
+std::vector<std::vector<double>> engine_fields(const Solver& s) {
+  constexpr int Dim = Solver::Set::dim, NS = Solver::NS;
+  auto h = s.real().to_host();
+  std::vector<std::vector<double>> f;
+  auto column = [&](auto view) {
+    auto hv = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), view);
+    std::vector<double> c(hv.extent(0));
+    for (std::size_t i = 0; i < c.size(); ++i) c[i] = hv(i);
+    f.push_back(c);
+  };
+  for (int d = 0; d < Dim; ++d) column(h.position(d));
+  for (int d = 0; d < Dim; ++d) column(h.velocity(d));
+  for (int c = 0; c < NS; ++c) column(h.stress(c));
+  for (int d = 0; d < Dim; ++d) column(s.displacement()[d]);
+  column(h.volume());
+  return f;
+}
+
+std::vector<std::vector<double>> reference_fields(const tsph::reference::RefState& r, int dim) {
+  const int ns = dim == 1 ? 1 : 3;
+  std::vector<std::vector<double>> f;
+  auto column = [&](auto get) {
+    std::vector<double> c;
+    for (std::size_t i = 0; i < r.x.size(); ++i) c.push_back(get(i));
+    f.push_back(c);
+  };
+  for (int d = 0; d < dim; ++d) column([&](std::size_t i) { return r.x[i][d]; });
+  for (int d = 0; d < dim; ++d) column([&](std::size_t i) { return r.v[i][d]; });
+  for (int c = 0; c < ns; ++c) column([&](std::size_t i) { return r.sigma[i][c]; });
+  for (int d = 0; d < dim; ++d) column([&](std::size_t i) { return r.u[i][d]; });
+  column([&](std::size_t i) { return r.volume[i]; });
+  return f;
+}
+
+const char* FIELD_NAMES_1D[] = {"x", "v", "sigma", "u", "volume"};
+const char* FIELD_NAMES_2D[] = {"x", "y", "vx", "vy", "sxx", "syy", "sxy", "ux", "uy", "volume"};
+
+template <int Dim, class Effects>
+void compare_with_reference(const Scene& base) {
+  Scene scene = base;
+  scene.effects.moving_particles = Effects::moving_particles;
+  scene.effects.jaumann = Effects::jaumann;
+  const int steps = 50;
+  const auto init = tsph::build_initial_state(scene);
+  tsph::reference::RefMesh mesh;
+  mesh.cells = init.mesh.cells;
+  const auto ref = reference_fields(
+      tsph::reference::run_reference(scene, to_reference(init), mesh, scene.time.dt, steps), Dim);
+
+  tsph::Solver<Dim, double, Effects, Kokkos::Serial> serial(scene, init, scene.time.dt);
+  for (int n = 0; n < steps; ++n) serial.step();
+  const auto ser = engine_fields(serial);
+  ASSERT_EQ(ser.size(), ref.size());
+  const char** names = Dim == 1 ? FIELD_NAMES_1D : FIELD_NAMES_2D;
+  for (std::size_t f = 0; f < ref.size(); ++f) {
+    double scale = 0;
+    for (double v : ref[f]) scale = std::max(scale, std::abs(v));
+    ASSERT_GT(scale, 0) << names[f] << " never changes: the comparison would be empty";
+    for (std::size_t i = 0; i < ref[f].size(); ++i)
+      ASSERT_NEAR(ser[f][i], ref[f][i], 1e-12 * scale) << names[f] << " of particle " << i;
+  }
+
+#ifdef KOKKOS_ENABLE_OPENMP
+  tsph::Solver<Dim, double, Effects, Kokkos::OpenMP> omp(scene, init, scene.time.dt);
+  for (int n = 0; n < steps; ++n) omp.step();
+  const auto par = engine_fields(omp);
+  for (std::size_t f = 0; f < ser.size(); ++f)
+    ASSERT_EQ(0, std::memcmp(par[f].data(), ser[f].data(), ser[f].size() * sizeof(double)))
+        << names[f] << ": OpenMP (" << Kokkos::OpenMP::concurrency()
+        << " threads) differs from Serial";
+#endif
+}
+
+template <bool M, bool J>
+using E = tsph::EffectSet<M, J>;
+
+TEST(ReferenceVsParallel, Bar1DFixed) { compare_with_reference<1, E<false, false>>(bar_scene(tsph::FiChoice::LinearExact)); }
+TEST(ReferenceVsParallel, Bar1DMoving) { compare_with_reference<1, E<true, false>>(bar_scene(tsph::FiChoice::LinearExact)); }
+TEST(ReferenceVsParallel, Bar1DPaperFi) { compare_with_reference<1, E<true, false>>(bar_scene(tsph::FiChoice::Paper)); }
+TEST(ReferenceVsParallel, Plate2DFixed) { compare_with_reference<2, E<false, false>>(plate_scene(tsph::FiChoice::LinearExact)); }
+TEST(ReferenceVsParallel, Plate2DJaumann) { compare_with_reference<2, E<false, true>>(plate_scene(tsph::FiChoice::LinearExact)); }
+TEST(ReferenceVsParallel, Plate2DMoving) { compare_with_reference<2, E<true, false>>(plate_scene(tsph::FiChoice::LinearExact)); }
+TEST(ReferenceVsParallel, Plate2DMovingJaumann) { compare_with_reference<2, E<true, true>>(plate_scene(tsph::FiChoice::LinearExact)); }
+TEST(ReferenceVsParallel, Plate2DMovingJaumannPaperFi) { compare_with_reference<2, E<true, true>>(plate_scene(tsph::FiChoice::Paper)); }
+
+}  // namespace
