@@ -9,6 +9,7 @@ add_library(tsph_host STATIC
   src/analytic.cpp
   src/triangulation.cpp
   src/initial_state.cpp
+  src/sif.cpp
 )
 add_library(tsph::host ALIAS tsph_host)
 target_include_directories(tsph_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

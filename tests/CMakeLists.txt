@@ -49,3 +49,30 @@ add_test(NAME unit_reference COMMAND unit_reference)
 tsph_kokkos_test(unit_solver test_solver.cpp)
 target_link_libraries(unit_solver PRIVATE tsph_reference)
 # END solver
+
+# BEGIN solver-tests (owner: solver tests)
+tsph_kokkos_test(unit_kernels test_kernels.cpp)
+tsph_kokkos_test(unit_patch test_patch.cpp)
+tsph_kokkos_test(unit_objectivity test_objectivity.cpp)
+
+# End to end: cases/*.toml through run_scene into ${CMAKE_CURRENT_BINARY_DIR}/cases_out/<case>;
+# one run (not one per thread count), since the runs write shared output directories.
+add_executable(unit_cases test_main.cpp test_cases.cpp)
+target_link_libraries(unit_cases PRIVATE tsph::engine nlohmann_json::nlohmann_json GTest::gtest)
+target_compile_definitions(unit_cases PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                              TSPH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+add_test(NAME unit_cases COMMAND unit_cases --kokkos-threads=2)
+set_tests_properties(unit_cases PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false"
+                                           FIXTURES_SETUP cases_output)
+
+# The command line against the bad-scene corpus, and `check` on the good cases.
+add_test(NAME cli.bad_scenes
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_bad_scenes.sh $<TARGET_FILE:tsph_cli>
+                 ${CMAKE_CURRENT_SOURCE_DIR})
+
+# VTK's own reader on a real run: the shock-bar output written by unit_cases (101 particles).
+add_test(NAME output.vtk_readback_run
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/vtk_readback.py
+                 ${CMAKE_CURRENT_BINARY_DIR}/cases_out/shock_bar --expect-points 101)
+set_tests_properties(output.vtk_readback_run PROPERTIES FIXTURES_REQUIRED cases_output)
+# END solver-tests

@@ -33,8 +33,59 @@ InitialState build_initial_state(const Scene& scene) {
   InitialState s;
   s.dim = scene.dim();
   generate_layout(scene.particles, s.x, s.y);
+  const std::size_t n0 = s.x.size();
+  s.face.assign(n0, 0);
+  s.crack_of.assign(n0, -1);
+  const double default_tol = 0.25 * scene.min_spacing();
+  if (s.dim == 1) {
+    s.mesh = segment_mesh(s.x);
+  } else {
+    // Particles on a crack line behind the tip are split into an upper and a lower copy. They
+    // are snapped exactly onto the line first (a lattice row may sit 1e-16 off it), so the
+    // crack, a barrier for the triangulation, has them as vertices of cells on both sides.
+    std::vector<int> copy_of(n0, -1);
+    for (std::size_t k = 0; k < scene.cracks.size(); ++k) {
+      const auto& c = scene.cracks[k];
+      const double tol = c.tol >= 0 ? c.tol : default_tol;
+      const double ex = c.tip[0] - c.mouth[0], ey = c.tip[1] - c.mouth[1];
+      const double len = std::hypot(ex, ey);
+      for (std::size_t i = 0; i < n0; ++i) {
+        const double px = s.x[i] - c.mouth[0], py = s.y[i] - c.mouth[1];
+        const double along = (px * ex + py * ey) / len, across = (ex * py - ey * px) / len;
+        if (std::abs(across) > tol || along < -tol || along > len + tol) continue;
+        if (ey == 0) s.y[i] = c.mouth[1];  // axis-aligned cracks (the parser's rule)
+        if (ex == 0) s.x[i] = c.mouth[0];
+        if (along >= len - tol || s.crack_of[i] >= 0) continue;  // the tip is not split
+        s.face[i] = +1;
+        s.crack_of[i] = int(k);
+      }
+    }
+    VirtualOptions opts = scene.virtuals;
+    for (const auto& c : scene.cracks)
+      opts.barriers.push_back({c.mouth[0], c.mouth[1], c.tip[0], c.tip[1]});
+    s.mesh = delaunay_mesh(s.x, s.y, opts);
+    for (std::size_t i = 0; i < n0; ++i) {
+      if (s.crack_of[i] < 0) continue;
+      copy_of[i] = int(s.x.size());
+      s.x.push_back(s.x[i]);
+      s.y.push_back(s.y[i]);
+      s.face.push_back(-1);
+      s.crack_of.push_back(s.crack_of[i]);
+      ++s.split_particles;
+    }
+    for (auto& cell : s.mesh.cells) {
+      const double cx = (s.x[cell[0]] + s.x[cell[1]] + s.x[cell[2]]) / 3;
+      const double cy = (s.y[cell[0]] + s.y[cell[1]] + s.y[cell[2]]) / 3;
+      for (int q = 0; q < 3; ++q) {
+        const int i = cell[q];
+        if (copy_of[i] < 0) continue;
+        const auto& c = scene.cracks[s.crack_of[i]];
+        const double ex = c.tip[0] - c.mouth[0], ey = c.tip[1] - c.mouth[1];
+        if (ex * (cy - c.mouth[1]) - ey * (cx - c.mouth[0]) < 0) cell[q] = copy_of[i];
+      }
+    }
+  }
   const std::size_t n = s.x.size();
-  s.mesh = s.dim == 1 ? segment_mesh(s.x) : delaunay_mesh(s.x, s.y, scene.virtuals);
   if (s.mesh.cells.empty())
     throw SceneError(scene.file, 0, "particles", "the layout gives no virtual-particle cells");
   s.volume = real_volumes(s.mesh, cell_measures(s.mesh, s.x, s.y), n);
@@ -52,7 +103,20 @@ InitialState build_initial_state(const Scene& scene) {
   }
 
   // Group membership on the initial positions; a particle's combination is the union (§5.6).
-  const double default_tol = 0.25 * scene.min_spacing();
+  // Crack faces are traction-free edges (§5.7): one implicit group per crack.
+  std::vector<BoundaryGroup> groups_all = scene.boundaries;
+  for (std::size_t k = 0; k < scene.cracks.size(); ++k) {
+    const auto& c = scene.cracks[k];
+    BoundaryGroup g;
+    g.name = "crack[" + std::to_string(k) + "].faces";
+    const bool horizontal = c.tip[1] == c.mouth[1];
+    TimeFunction zero;
+    g.prescribed = {{horizontal ? Component::StressYY : Component::StressXX, zero},
+                    {Component::StressXY, zero}};
+    g.traction = true;
+    g.normal = horizontal ? std::array<double, 2>{0, 1} : std::array<double, 2>{1, 0};
+    groups_all.push_back(g);
+  }
   s.group_sizes.assign(scene.boundaries.size(), 0);
   s.combination.assign(n, -1);
   std::map<std::vector<int>, int> index_of;
@@ -65,13 +129,14 @@ InitialState build_initial_state(const Scene& scene) {
         ++s.group_sizes[g];
       }
     }
+    if (s.crack_of[i] >= 0) groups.push_back(int(scene.boundaries.size()) + s.crack_of[i]);
     if (groups.empty()) continue;
     auto it = index_of.find(groups);
     if (it == index_of.end()) {
       BoundaryCombination bc;
       bc.groups = groups;
       for (int g : groups) {
-        const auto& grp = scene.boundaries[g];
+        const auto& grp = groups_all[g];
         for (const auto& [comp, f] : grp.prescribed) {
           const int k = int(comp);
           if (bc.mask & (1 << k)) {

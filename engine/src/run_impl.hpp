@@ -7,35 +7,21 @@
 #include <filesystem>
 #include <iostream>
 #include <limits>
+#include <memory>
 
 #include "tsph/analytic.hpp"
 #include "tsph/backend.hpp"
 #include "tsph/initial_state.hpp"
 #include "tsph/output.hpp"
 #include "tsph/run.hpp"
+#include "tsph/sif.hpp"
 #include "tsph/solver.hpp"
 
 namespace tsph::detail {
 
-/// Probe samples: per probe, velocity (Dim), stress (Voigt), displacement (Dim).
-template <class Solver>
-std::vector<double> sample_probes(const Solver& s, const std::vector<int>& index) {
-  constexpr int Dim = Solver::Set::dim, NS = Solver::NS;
-  auto h = s.real().to_host();  // small runs only call this often; fine for probes
-  std::vector<Kokkos::View<typename Solver::Set::scalar_type*, Kokkos::HostSpace>> u(Dim);
-  std::vector<double> out;
-  auto disp = s.displacement();
-  for (int i : index) {
-    for (int d = 0; d < Dim; ++d) out.push_back(double(h.velocity(d)(i)));
-    for (int c = 0; c < NS; ++c) out.push_back(double(h.stress(c)(i)));
-    for (int d = 0; d < Dim; ++d) {
-      typename Solver::Set::scalar_type val;
-      Kokkos::deep_copy(val, Kokkos::subview(disp[d], i));
-      out.push_back(double(val));
-    }
-  }
-  return out;
-}
+/// Above these the run warns that the scene seems to need moving-particles / jaumann.
+constexpr double STRAIN_WARNING = 0.01;            // 1 % strain
+constexpr double ROTATION_WARNING_RAD = M_PI / 180;  // 1 degree
 
 template <int Dim, class Scalar, class Effects>
 RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
@@ -86,8 +72,42 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   if (opt.write_files) std::filesystem::create_directories(out / "snapshots");
 
   S solver(scene, init, dt);
+  Kokkos::View<int*, typename S::Mem> probe_view("tsph::probes", probe_index.size());
+  {
+    auto h = Kokkos::create_mirror_view(probe_view);
+    for (std::size_t k = 0; k < probe_index.size(); ++k) h(k) = probe_index[k];
+    Kokkos::deep_copy(probe_view, h);
+  }
   sum.real_particles = solver.real_count();
   sum.virtual_particles = solver.virtual_count();
+
+  // Stress intensity at a crack tip (method.md §9), sampled every sif.every steps.
+  std::unique_ptr<SifSampler> sif;
+  Kokkos::View<int*, typename S::Mem> sif_view;
+  std::vector<std::vector<double>> sif_rows;  // the same samples, for the errors
+  CsvSeries sif_series({"t", "t_over_tc", "K", "K_normalised", "fit_residual",
+                        "opening_velocity", "tip_mode_stress", "tip_mode_opening"});
+  if (scene.sif.enabled) {
+    if constexpr (Dim == 2) {
+      sif = std::make_unique<SifSampler>(scene, init);
+      sif_view = Kokkos::View<int*, typename S::Mem>("tsph::sif", sif->particles().size());
+      auto h = Kokkos::create_mirror_view(sif_view);
+      for (std::size_t k = 0; k < h.extent(0); ++k) h(k) = sif->particles()[k];
+      Kokkos::deep_copy(sif_view, h);
+    }
+  }
+  auto sample_sif = [&]() {
+    if (!sif) return;
+    const auto g = solver.gather(sif_view);
+    std::vector<double> rows(g.data(), g.data() + g.size());
+    // gather() returns LayoutRight rows on the host: particle k, field f at k * stride + f.
+    const SifSample x = sif->evaluate(rows, int(g.extent(1)));
+    std::vector<double> row{solver.time(), solver.time() / sif->t_c(), x.k, x.k_normalised,
+                            x.fit_residual, x.opening_velocity, x.tip_mode_stress,
+                            x.tip_mode_opening};
+    sif_series.add_row(row);
+    sif_rows.push_back(std::move(row));
+  };
 
   auto snapshot = [&]() {
     if (!opt.write_files) return;
@@ -137,8 +157,9 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   auto sample = [&]() {
     if (!probe_index.empty()) {
       std::vector<double> row{solver.time()};
-      auto v = sample_probes(solver, probe_index);
-      row.insert(row.end(), v.begin(), v.end());
+      const auto g = solver.gather(probe_view);
+      for (std::size_t k = 0; k < g.extent(0); ++k)
+        for (std::size_t f = 0; f < g.extent(1); ++f) row.push_back(g(k, f));
       probes.add_row(row);
       probe_rows.push_back(std::move(row));
     }
@@ -148,18 +169,49 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     energy.add_row({solver.time(), k, e, k + e});
   };
 
+  // The scene may need an effect it left out: say so once, with the measured value.
+  bool warned_strain = false, warned_rotation = false;
+  auto effect_warnings = [&]() {
+    if (!Effects::moving_particles && !warned_strain) {
+      const double e = solver.max_strain();
+      if (e > STRAIN_WARNING) {
+        warned_strain = true;
+        sum.warnings.push_back("strain reaches " + std::to_string(100 * e) + " % at step " +
+                               std::to_string(solver.step_count()) +
+                               " without the moving-particles effect: the geometric "
+                               "nonlinearity is ignored (above " +
+                               std::to_string(100 * STRAIN_WARNING) + " %)");
+      }
+    }
+    if (Dim == 2 && !Effects::jaumann && !warned_rotation) {
+      const double r = solver.max_rotation();
+      if (r > ROTATION_WARNING_RAD) {
+        warned_rotation = true;
+        sum.warnings.push_back("material rotation reaches " + std::to_string(r * 180 / M_PI) +
+                               " degrees at step " + std::to_string(solver.step_count()) +
+                               " without the jaumann effect: stresses are not rotated (above " +
+                               std::to_string(ROTATION_WARNING_RAD * 180 / M_PI) + " degrees)");
+      }
+    }
+  };
+
   const auto& o = scene.output;
   ProgressLine progress(steps, o.progress);
   sample();
   sample_energy();
+  sample_sif();
   snapshot();
   try {
     for (long n = 0; n < steps; ++n) {
       solver.step();
       const long k = solver.step_count();
-      if (opt.guard_every > 0 && (k % opt.guard_every == 0 || k == steps)) solver.check_finite();
+      if (opt.guard_every > 0 && (k % opt.guard_every == 0 || k == steps)) {
+        solver.check_finite();
+        effect_warnings();
+      }
       if (o.probe_every > 0 && k % o.probe_every == 0) sample();
       if (o.energy_every > 0 && k % o.energy_every == 0) sample_energy();
+      if (sif && k % scene.sif.every == 0) sample_sif();
       if (o.snapshot_every > 0 && k % o.snapshot_every == 0 && k != steps) snapshot();
       progress.update(k, solver.time());
     }
@@ -180,6 +232,8 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   sum.extra.emplace_back("neighbour_pairs", double(solver.pair_count()));
   sum.extra.emplace_back("fpm_fallbacks", double(solver.fpm_fallbacks()));
   sum.extra.emplace_back("dropped_cells", double(init.mesh.dropped));
+  sum.extra.emplace_back("retriangulations", double(solver.retriangulations()));
+  for (const auto& line : solver.log()) std::cerr << "tsph: " << line << "\n";
 
   // Analytic errors, at the actually simulated times (method.md §9).
   const auto& ref = scene.reference;
@@ -219,7 +273,32 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     sum.errors.emplace_back("displacement", relative_l2_percent(un, ue));
   }
 
+  if (sum.status == "ok" && sif && ref.kind == AnalyticReference::Kind::Freund) {
+    // Normalised K against multiplier × Freund on the t/t_c window (method.md §9).
+    std::vector<double> num, ex;
+    double max_rel = 0, before = 0;
+    for (const auto& row : sif_rows) {
+      const double tc = row[1], kn = row[3];
+      if (tc < 0.95) before = std::max(before, std::abs(kn));
+      if (tc < ref.window_tc[0] || tc > ref.window_tc[1]) continue;
+      const double k_ex = ref.multiplier * freund_normalised(tc, scene.material.poisson_ratio);
+      num.push_back(kn);
+      ex.push_back(k_ex);
+      max_rel = std::max(max_rel, std::abs(kn - k_ex) / std::abs(k_ex));
+    }
+    sum.errors.emplace_back("K_normalised", relative_l2_percent(num, ex));
+    sum.extra.emplace_back("K_max_relative_error_percent", 100 * max_rel);
+    sum.extra.emplace_back("K_before_0.95tc_max_abs", before);
+  }
+  if (sif && sif_series.rows()) {
+    const auto& last = sif_rows.back();
+    sum.extra.emplace_back("tip_mode_stress_final", last[6]);
+    sum.extra.emplace_back("tip_mode_opening_final", last[7]);
+    sum.extra.emplace_back("sif_fit_points", double(sif->fit_points()));
+  }
+
   if (opt.write_files) {
+    if (sif) sif_series.write((out / "sif.csv").string());
     if (probes.rows()) probes.write((out / "probes.csv").string());
     energy.write((out / "energy.csv").string());
     write_summary_json((out / "summary.json").string(), sum);

@@ -624,13 +624,71 @@ Effects parse_effects(const TableReader& root) {
   return e;
 }
 
-AnalyticReference parse_reference(const TableReader& root, const std::vector<Probe>& probes) {
+std::vector<Crack> parse_cracks(const TableReader& root, int dim) {
+  std::vector<Crack> cracks;
+  const auto tables = root.tables("crack");
+  for (std::size_t i = 0; i < tables.size(); ++i) {
+    const TableReader r(root.context(), *tables[i], indexed("crack", i),
+                        {"mouth_m", "tip_m", "tol_m"});
+    if (dim != 2) r.fail("tip_m", "cracks need a 2D (rectangle) scene");
+    Crack k;
+    const auto m = r.numbers("mouth_m", 2, " ([x, y])");
+    const auto t = r.numbers("tip_m", 2, " ([x, y])");
+    k.mouth = {m[0], m[1]};
+    k.tip = {t[0], t[1]};
+    const double dx = t[0] - m[0], dy = t[1] - m[1];
+    if (!(dx * dx + dy * dy > 0)) r.fail("tip_m", "must differ from mouth_m");
+    if (dx != 0 && dy != 0)
+      r.fail("tip_m", "cracks must be parallel to the x or the y axis for now (traction edges "
+                      "of inclined faces are not supported yet)");
+    k.tol = r.number("tol_m", -1.0);
+    if (r.has("tol_m") && !(k.tol >= 0)) r.fail("tol_m", "must be >= 0, got " + fmt(k.tol));
+    cracks.push_back(k);
+  }
+  return cracks;
+}
+
+SifOptions parse_sif(const TableReader& root, int dim) {
+  SifOptions o;
+  if (!root.has("sif")) return o;
+  const TableReader r(root.context(), root.subtable("sif"), "sif",
+                      {"tip_m", "ahead", "tol_m", "window_m", "every", "sigma0_Pa", "height_m"});
+  if (dim != 2) r.fail("tip_m", "stress intensity needs a 2D (rectangle) scene");
+  o.enabled = true;
+  const auto tip = r.numbers("tip_m", 2, " ([x, y])");
+  o.tip = {tip[0], tip[1]};
+  if (r.has("ahead")) {
+    const auto a = r.numbers("ahead", 2, " ([1, 0], [-1, 0], [0, 1] or [0, -1])");
+    o.ahead = {a[0], a[1]};
+  }
+  if (!(std::abs(o.ahead[0]) + std::abs(o.ahead[1]) == 1 && o.ahead[0] * o.ahead[1] == 0))
+    r.fail("ahead", "must be a unit axis vector ([1, 0], [-1, 0], [0, 1] or [0, -1])");
+  o.tol = r.number("tol_m", -1.0);
+  if (r.has("tol_m") && !(o.tol >= 0)) r.fail("tol_m", "must be >= 0, got " + fmt(o.tol));
+  if (r.has("window_m")) {
+    const auto w = r.numbers("window_m", 2, " ([r0, r1] in metres)");
+    o.window = {w[0], w[1]};
+  }
+  if (!(o.window[0] >= 0 && o.window[1] > o.window[0]))
+    r.fail("window_m", "must be [r0, r1] with 0 <= r0 < r1");
+  o.every = int(r.integer("every", 1));
+  if (o.every < 1) r.fail("every", "must be >= 1, got " + std::to_string(o.every));
+  o.sigma0 = r.number("sigma0_Pa");
+  if (!(o.sigma0 != 0)) r.fail("sigma0_Pa", "must not be 0");
+  o.height = r.number("height_m");
+  if (!(o.height > 0)) r.fail("height_m", "must be > 0, got " + fmt(o.height));
+  return o;
+}
+
+AnalyticReference parse_reference(const TableReader& root, const std::vector<Probe>& probes,
+                                  const SifOptions& sif) {
   AnalyticReference ref;
   if (!root.has("reference")) return ref;
   const Context& c = root.context();
   const toml::table& t = root.subtable("reference");
   const TableReader any(c, t, "reference",
-                        {"kind", "velocity_m_s", "duration_s", "probe", "amplitude_m_s"});
+                        {"kind", "velocity_m_s", "duration_s", "probe", "amplitude_m_s",
+                         "multiplier", "window_tc"});
   const std::string kind = any.string("kind");
   if (kind == "shock-bar") {
     const TableReader r(c, t, "reference", {"kind", "velocity_m_s", "duration_s", "probe"});
@@ -646,8 +704,21 @@ AnalyticReference parse_reference(const TableReader& root, const std::vector<Pro
     const TableReader r(c, t, "reference", {"kind", "amplitude_m_s"});
     ref.kind = AnalyticReference::Kind::VibratingBar;
     ref.amplitude = r.number("amplitude_m_s");
+  } else if (kind == "freund") {
+    const TableReader r(c, t, "reference", {"kind", "multiplier", "window_tc"});
+    ref.kind = AnalyticReference::Kind::Freund;
+    if (!sif.enabled) r.fail("kind", "\"freund\" compares the stress intensity: add a [sif] table");
+    ref.multiplier = r.number("multiplier", 1.0);
+    if (!(ref.multiplier > 0)) r.fail("multiplier", "must be > 0, got " + fmt(ref.multiplier));
+    if (r.has("window_tc")) {
+      const auto w = r.numbers("window_tc", 2, " ([t0/t_c, t1/t_c])");
+      ref.window_tc = {w[0], w[1]};
+    }
+    if (!(ref.window_tc[1] > ref.window_tc[0] && ref.window_tc[0] >= 1))
+      r.fail("window_tc", "must be [a, b] with 1 <= a < b");
   } else {
-    any.fail("kind", "must be \"shock-bar\" or \"vibrating-bar\", got " + quoted(kind));
+    any.fail("kind",
+             "must be \"shock-bar\", \"vibrating-bar\" or \"freund\", got " + quoted(kind));
   }
   return ref;
 }
@@ -656,13 +727,20 @@ Scene parse_document(const toml::table& doc, const std::string& name) {
   const Context c(name);
   const TableReader root(
       c, doc, "",
-      {"title", "effects", "allow_unstable", "material", "particles", "kernel", "time", "initial",
-       "boundary", "probe", "virtual", "output", "reference"});
+      {"title", "effects", "allow_unstable", "precision", "material", "particles", "kernel", "time", "initial",
+       "boundary", "probe", "virtual", "crack", "sif", "output", "reference"});
   Scene s;
   s.file = name;
   s.title = root.string("title", "");
   s.effects = parse_effects(root);
   s.allow_unstable = root.boolean("allow_unstable", false);
+  const std::string precision = root.string("precision", "double");
+  if (precision == "double")
+    s.precision = Precision::Double;
+  else if (precision == "float")
+    s.precision = Precision::Float;
+  else
+    root.fail("precision", "must be \"double\" or \"float\", got " + quoted(precision));
   s.material = parse_material(root);
   s.particles = parse_particles(root, s.material);
   s.kernel = parse_kernel(root);
@@ -671,8 +749,10 @@ Scene parse_document(const toml::table& doc, const std::string& name) {
   s.boundaries = parse_boundaries(root, s.dim());
   s.probes = parse_probes(root, s.dim());
   s.virtuals = parse_virtual(root);
+  s.cracks = parse_cracks(root, s.dim());
+  s.sif = parse_sif(root, s.dim());
   s.output = parse_output(root);
-  s.reference = parse_reference(root, s.probes);
+  s.reference = parse_reference(root, s.probes, s.sif);
   return s;
 }
 

@@ -20,9 +20,14 @@ using Tds = CGAL::Triangulation_data_structure_2<Vb>;
 using Delaunay = CGAL::Delaunay_triangulation_2<K, Tds>;
 using Point = K::Point_2;
 
+/// Proper crossing of the open segments ab and cd (exact predicates): an edge that only touches
+/// a barrier, ends on it or runs along it does not cross it (particles on a crack line are
+/// vertices of cells on both sides).
 bool segments_cross(const Point& a, const Point& b, const Point& c, const Point& d) {
-  // Proper or touching intersection, with exact predicates.
-  return CGAL::do_intersect(K::Segment_2(a, b), K::Segment_2(c, d));
+  const auto o1 = CGAL::orientation(a, b, c), o2 = CGAL::orientation(a, b, d);
+  const auto o3 = CGAL::orientation(c, d, a), o4 = CGAL::orientation(c, d, b);
+  return o1 != CGAL::COLLINEAR && o2 != CGAL::COLLINEAR && o1 != o2 && o3 != CGAL::COLLINEAR &&
+         o4 != CGAL::COLLINEAR && o3 != o4;
 }
 }  // namespace
 

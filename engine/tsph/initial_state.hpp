@@ -29,6 +29,11 @@ struct InitialState {
   std::vector<BoundaryCombination> combinations;
   std::vector<std::size_t> group_sizes;            // per Scene::boundaries entry
   Mesh mesh;
+  // Cracks (method.md §5.7): face = +1 / −1 for the upper / lower copy of a split particle
+  // (upper: on the side of the crack normal n = the crack direction turned +90°), 0 otherwise;
+  // crack_of = the crack a face particle lies on, -1 otherwise.
+  std::vector<int> face, crack_of;
+  std::size_t split_particles = 0;
   std::size_t size() const { return x.size(); }
 };
 

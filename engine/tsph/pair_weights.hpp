@@ -9,6 +9,7 @@
 
 #include "tsph/cell_list.hpp"
 #include "tsph/corrected_operators.hpp"
+#include "tsph/crack_visibility.hpp"
 #include "tsph/cubic_spline.hpp"
 
 namespace tsph {
@@ -29,13 +30,40 @@ struct WeightReport {
   int fpm_fallbacks = 0;
 };
 
-template <int Dim, class Scalar, class ExecSpace>
+/// Every pair interacts (no cracks).
+struct AllVisible {
+  template <class Scalar, int Dim>
+  KOKKOS_INLINE_FUNCTION bool operator()(int, int, const Scalar (&)[Dim], const Scalar (&)[Dim]) const {
+    return true;
+  }
+};
+
+/// Pairs blocked by cracks (2D): positions of target t and source s, their face flags.
+template <class Scalar, class MemorySpace>
+struct CrackVisibility {
+  static constexpr int MAX_CRACKS = 8;
+  int n = 0;
+  CrackSegment<Scalar> crack[MAX_CRACKS];
+  Kokkos::View<int*, MemorySpace> tgt_face, tgt_crack, src_face, src_crack;
+  KOKKOS_INLINE_FUNCTION bool operator()(int t, int s, const Scalar (&xt)[2],
+                                         const Scalar (&xs)[2]) const {
+    for (int c = 0; c < n; ++c) {
+      const int ft = tgt_crack(t) == c ? tgt_face(t) : 0;
+      const int fs = src_crack(s) == c ? src_face(s) : 0;
+      if (crack[c].blocks(xt[0], xt[1], ft, xs[0], xs[1], fs)) return false;
+    }
+    return true;
+  }
+};
+
+template <int Dim, class Scalar, class ExecSpace, class Visibility = AllVisible>
 WeightReport compute_pair_weights(
     const ExecSpace& exec, const Kokkos::Array<Kokkos::View<Scalar*, typename ExecSpace::memory_space>, Dim>& tgt,
     std::size_t n_targets,
     const Kokkos::Array<Kokkos::View<Scalar*, typename ExecSpace::memory_space>, Dim>& src,
     const Kokkos::View<Scalar*, typename ExecSpace::memory_space>& src_volume, std::size_t n_sources,
-    Scalar radius, ValueRule rule, PairWeights<Dim, Scalar, typename ExecSpace::memory_space>& out) {
+    Scalar radius, ValueRule rule, PairWeights<Dim, Scalar, typename ExecSpace::memory_space>& out,
+    const Visibility& visible = Visibility()) {
   using Mem = typename ExecSpace::memory_space;
   Kokkos::Profiling::pushRegion("tsph::weights");
   out.list = find_neighbours<Dim, Scalar>(exec, tgt, n_targets, src, n_sources, radius);
@@ -63,12 +91,21 @@ WeightReport compute_pair_weights(
       "tsph::weights::compute", Kokkos::RangePolicy<ExecSpace>(exec, 0, n_targets),
       KOKKOS_LAMBDA(const int t) {
         // Pass 1: the moments. Pass 2: the weights. (w, g) are cheap to recompute.
+        Scalar xt[Dim];
+        for (int d = 0; d < Dim; ++d) xt[d] = tgt[d](t);
+        // A pair hidden by a crack gets zero weights: it drops out of every sum.
         auto pair_terms = [&](std::int64_t p, Scalar& w, Scalar (&g)[Dim], Scalar (&r)[Dim]) {
           const int s = idx(p);
-          Scalar r2 = 0;
+          Scalar r2 = 0, xs[Dim];
           for (int d = 0; d < Dim; ++d) {
-            r[d] = src[d](s) - tgt[d](t);
+            xs[d] = src[d](s);
+            r[d] = xs[d] - xt[d];
             r2 += r[d] * r[d];
+          }
+          if (!visible(t, s, xt, xs)) {
+            w = 0;
+            for (int d = 0; d < Dim; ++d) g[d] = r[d] = 0;
+            return;
           }
           const Scalar dist = Kokkos::Experimental::sqrt(r2);
           w = kernel.value(dist) * vol(s);

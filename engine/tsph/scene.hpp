@@ -7,6 +7,7 @@
 //   title = "shock bar"                       [""]
 //   effects = ["moving-particles", "jaumann"] [[]]   the physics this scene needs (see Effects)
 //   allow_unstable = false                    [false] run above the stable Courant number
+//   precision = "double" | "float"            ["double"] scalar type of the particle fields
 //
 //   [material]
 //   model = "bar" | "plane-stress" | "plane-strain"
@@ -63,6 +64,23 @@
 //   min_area_ratio = 1e-3                     [1e-3] re-triangulate below this area / initial
 //   max_aspect = 10                           [10] re-triangulate above this aspect ratio
 //
+//   [[crack]]                                 straight cracks (2D; method.md §5.7), axis-aligned
+//   mouth_m = [x, y]                          the end on the body's boundary
+//   tip_m = [x, y]                            the crack tip
+//   tol_m = ...                               [a quarter of the smallest spacing] particles
+//                                             closer than this to the crack line (behind the
+//                                             tip) are split into an upper- and a lower-face copy
+//
+//   [sif]                                     [none] stress intensity at a crack tip (mode I)
+//   tip_m = [x, y]                            the tip
+//   ahead = [1, 0]                            unit axis vector from the tip into the ligament
+//   tol_m = ...                               [a quarter of the smallest spacing] ligament and
+//                                             face particles lie this close to the crack line
+//   window_m = [0.2, 0.6]                     [[0.2, 0.6]] r-window of the stress fit, metres
+//   every = 1                                 [1] steps between samples
+//   sigma0_Pa = 500e6                         load σ0, for K/(σ0√H)
+//   height_m = 2.0                            H, for K/(σ0√H) and t_c = H/c_d
+//
 //   [output]
 //   probe_every = 1                           [1] steps between probe samples (0: never)
 //   energy_every = 1                          [1] steps between energy samples (0: never)
@@ -70,9 +88,11 @@
 //   progress = true                           [true] progress line on a terminal
 //
 //   [reference]                               [none] analytic solution for `errors` in summary
-//   kind = "shock-bar" | "vibrating-bar"
+//   kind = "shock-bar" | "vibrating-bar" | "freund"
 //   shock-bar:      velocity_m_s = 10, duration_s = 2.5e-3, probe = "end" (σ history there)
 //   vibrating-bar:  amplitude_m_s = 0.1   (v(x,0) = A sin(πx/L), ends fixed; profiles at end)
+//   freund:         multiplier = 1 (2 for the half model), window_tc = [1.5, 3.0]
+//                   Freund's K(t) for a step load on a semi-infinite crack, needs [sif]
 #include <array>
 #include <limits>
 #include <stdexcept>
@@ -181,6 +201,22 @@ struct VirtualOptions {
   double max_aspect = 10;
 };
 
+struct Crack {
+  std::array<double, 2> mouth{0, 0}, tip{0, 0};
+  double tol = -1;  // < 0: a quarter of the smallest spacing
+};
+
+struct SifOptions {
+  bool enabled = false;
+  std::array<double, 2> tip{0, 0};
+  std::array<double, 2> ahead{1, 0};
+  double tol = -1;
+  std::array<double, 2> window{0.2, 0.6};
+  int every = 1;
+  double sigma0 = 1;
+  double height = 1;
+};
+
 struct OutputOptions {
   int probe_every = 1;
   int energy_every = 1;
@@ -194,13 +230,17 @@ struct Effects {
 };
 
 struct AnalyticReference {
-  enum class Kind { None, ShockBar, VibratingBar };
+  enum class Kind { None, ShockBar, VibratingBar, Freund };
   Kind kind = Kind::None;
   double velocity = 0;   // shock-bar v0, m/s
   double duration = 0;   // shock-bar pulse, s
   std::string probe;     // shock-bar probe name
   double amplitude = 0;  // vibrating-bar v0, m/s
+  double multiplier = 1;                  // freund: exact K = multiplier × Freund(σ0)
+  std::array<double, 2> window_tc{1.5, 3.0};  // freund: t/t_c range of the error norm
 };
+
+enum class Precision { Double, Float };
 
 struct Scene {
   std::string file;  // where it was read from ("" when built in code)
@@ -213,9 +253,12 @@ struct Scene {
   std::vector<BoundaryGroup> boundaries;
   std::vector<Probe> probes;
   VirtualOptions virtuals;
+  std::vector<Crack> cracks;
+  SifOptions sif;
   OutputOptions output;
   Effects effects;
   bool allow_unstable = false;
+  Precision precision = Precision::Double;
   AnalyticReference reference;
 
   int dim() const { return particles.dim(); }

@@ -99,6 +99,8 @@ class Solver {
   std::size_t pair_count() const { return to_virtual_.list.pairs() + to_real_.list.pairs(); }
   int fpm_fallbacks() const { return fpm_fallbacks_; }
   const std::vector<std::string>& log() const { return log_; }
+  Kokkos::View<int*, Mem> face() const { return real_face_; }
+  int retriangulations() const { return retriangulations_; }
 
   /// One time step tⁿ → tⁿ⁺¹.
   void step() {
@@ -139,6 +141,87 @@ class Solver {
     return {kin, strain};
   }
 
+  /// Fields of selected real particles (probes, stress-intensity fits), gathered on the device:
+  /// row k of the result = velocity (Dim), stress (Voigt), displacement (Dim) of particle idx(k).
+  static constexpr int GATHERED = 2 * Dim + NS;
+  Kokkos::View<double**, Kokkos::HostSpace> gather(const Kokkos::View<int*, Mem>& idx) const {
+    Kokkos::View<double**, Mem> out("tsph::gather", idx.extent(0), GATHERED);
+    const auto v = real_.velocities();
+    const auto s = real_.stresses();
+    const auto u = disp_;
+    Kokkos::parallel_for(
+        "tsph::diagnostics::gather", Kokkos::RangePolicy<ExecSpace>(exec_, 0, idx.extent(0)),
+        KOKKOS_LAMBDA(const int k) {
+          const int i = idx(k);
+          for (int d = 0; d < Dim; ++d) out(k, d) = double(v[d](i));
+          for (int c = 0; c < NS; ++c) out(k, Dim + c) = double(s[c](i));
+          for (int d = 0; d < Dim; ++d) out(k, Dim + NS + d) = double(u[d](i));
+        });
+    return Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), out);
+  }
+
+  /// Largest small-strain component |ε| = |De⁻¹σ| over the real particles (engineering shear
+  /// halved), for the "needs moving-particles" warning.
+  double max_strain() const {
+    const auto s = real_.stresses();
+    const auto law = law_;
+    double worst = 0;
+    Kokkos::parallel_reduce(
+        "tsph::diagnostics::max_strain", Kokkos::RangePolicy<ExecSpace>(exec_, 0, real_.size()),
+        KOKKOS_LAMBDA(const int i, double& m) {
+          Scalar e[NS];
+          if constexpr (Dim == 1) {
+            e[0] = law.s11 * s[0](i);
+          } else {
+            e[0] = law.s11 * s[0](i) + law.s12 * s[1](i);
+            e[1] = law.s12 * s[0](i) + law.s11 * s[1](i);
+            e[2] = Scalar(0.5) * law.s33 * s[2](i);
+          }
+          for (int c = 0; c < NS; ++c) {
+            const double a = e[c] < 0 ? -double(e[c]) : double(e[c]);
+            m = a > m ? a : m;
+          }
+        },
+        Kokkos::Max<double>(worst));
+    return worst;
+  }
+
+  /// Largest rigid rotation angle |½(∂u_y/∂x − ∂u_x/∂y)| of the accumulated displacement
+  /// (2D; 0 in 1D), for the "needs jaumann" warning. Virtual displacements are cell-vertex
+  /// averages; the gradient uses the step-2 weights.
+  double max_rotation() const {
+    if constexpr (Dim == 1) {
+      return 0;
+    } else {
+      const auto u = disp_;
+      const auto cells = cells_;
+      const auto off = to_real_.list.offsets;
+      const auto idx = to_real_.list.indices;
+      const auto wg = to_real_.g;
+      const auto bg = to_real_.big_g;
+      double worst = 0;
+      Kokkos::parallel_reduce(
+          "tsph::diagnostics::max_rotation", Kokkos::RangePolicy<ExecSpace>(exec_, 0, real_.size()),
+          KOKKOS_LAMBDA(const int i, double& m) {
+            Scalar dux_dy = 0, duy_dx = 0;
+            for (std::int64_t p = off(i); p < off(i + 1); ++p) {
+              const int k = idx(p);
+              const Scalar ux = (u[0](cells(k, 0)) + u[0](cells(k, 1)) + u[0](cells(k, 2))) / 3;
+              const Scalar uy = (u[1](cells(k, 0)) + u[1](cells(k, 1)) + u[1](cells(k, 2))) / 3;
+              dux_dy += wg[1](p) * ux;
+              duy_dx += wg[0](p) * uy;
+            }
+            dux_dy -= u[0](i) * bg[1](i);
+            duy_dx -= u[1](i) * bg[0](i);
+            double a = 0.5 * double(duy_dx - dux_dy);
+            a = a < 0 ? -a : a;
+            m = a > m ? a : m;
+          },
+          Kokkos::Max<double>(worst));
+      return worst;
+    }
+  }
+
   /// First real particle with a non-finite velocity, stress or position: throws RunFailure.
   void check_finite() const {
     const auto v = real_.velocities();
@@ -169,7 +252,8 @@ class Solver {
                      position_text(h, bad) + " is not finite");
   }
 
- private:
+  // ---- the phases of a step, public so benchmarks can time them one by one (and because a
+  // CUDA lambda's enclosing function must be public) --------------------------------------
   static std::string position_text(const typename Set::host_mirror_type& h, int i) {
     std::string s = "(";
     for (int d = 0; d < Dim; ++d) s += (d ? ", " : "") + std::to_string(double(h.position(d)(i)));
@@ -177,9 +261,8 @@ class Solver {
   }
 
   void upload(const InitialState& init) {
-    const std::size_t n = init.size(), nc = init.mesh.cells.size();
+    const std::size_t n = init.size();
     real_ = Set("real", n);
-    virt_ = Set("virtual", nc);
     auto h = real_.to_host();
     for (std::size_t i = 0; i < n; ++i) {
       h.position(0)(i) = Scalar(init.x[i]);
@@ -198,27 +281,18 @@ class Solver {
     }
     real_.copy_from(h);
     for (int d = 0; d < Dim; ++d) disp_[d] = Field("tsph::real::displacement", n);
+    real_face_ = Kokkos::View<int*, Mem>("tsph::real::face", n);
+    real_crack_ = Kokkos::View<int*, Mem>("tsph::real::crack", n);
+    auto hf = Kokkos::create_mirror_view(real_face_);
+    auto hk = Kokkos::create_mirror_view(real_crack_);
+    for (std::size_t i = 0; i < n; ++i) {
+      hf(i) = init.face.empty() ? 0 : init.face[i];
+      hk(i) = init.crack_of.empty() ? -1 : init.crack_of[i];
+    }
+    Kokkos::deep_copy(real_face_, hf);
+    Kokkos::deep_copy(real_crack_, hk);
 
-    cells_ = Kokkos::View<int* [3], Mem>("tsph::virtual::cells", nc);
-    auto hc = Kokkos::create_mirror_view(cells_);
-    for (std::size_t c = 0; c < nc; ++c)
-      for (int k = 0; k < 3; ++k) hc(c, k) = init.mesh.cells[c][k];
-    Kokkos::deep_copy(cells_, hc);
-    // Incident cells of every real particle (CSR), for the volumes: gather, not scatter.
-    std::vector<int> count(n + 1, 0);
-    for (std::size_t c = 0; c < nc; ++c)
-      for (int k = 0; k < CORNERS; ++k) ++count[init.mesh.cells[c][k] + 1];
-    for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
-    incident_offsets_ = Kokkos::View<int*, Mem>("tsph::real::incident_offsets", n + 1);
-    incident_ = Kokkos::View<int*, Mem>("tsph::real::incident", count[n]);
-    auto ho = Kokkos::create_mirror_view(incident_offsets_);
-    auto hi = Kokkos::create_mirror_view(incident_);
-    std::vector<int> fill(count.begin(), count.end() - 1);
-    for (std::size_t i = 0; i <= n; ++i) ho(i) = count[i];
-    for (std::size_t c = 0; c < nc; ++c)
-      for (int k = 0; k < CORNERS; ++k) hi(fill[init.mesh.cells[c][k]]++) = int(c);
-    Kokkos::deep_copy(incident_offsets_, ho);
-    Kokkos::deep_copy(incident_, hi);
+    set_mesh(init.mesh);
 
     // Prescription tables: per combination, a mask, a traction axis and two rows of values.
     combos_ = init.combinations;
@@ -239,6 +313,34 @@ class Solver {
     Kokkos::deep_copy(traction_, ht);
   }
 
+  /// Installs virtual cells: connectivity, incident lists, initial measures (quality bounds).
+  void set_mesh(const Mesh& mesh) {
+    const std::size_t n = real_.size(), nc = mesh.cells.size();
+    if (virt_.size() != nc) virt_ = Set("virtual", nc);
+    cells_ = Kokkos::View<int* [3], Mem>("tsph::virtual::cells", nc);
+    auto hc = Kokkos::create_mirror_view(cells_);
+    for (std::size_t c = 0; c < nc; ++c)
+      for (int k = 0; k < 3; ++k) hc(c, k) = mesh.cells[c][k];
+    Kokkos::deep_copy(cells_, hc);
+    // Incident cells of every real particle (CSR), for the volumes: gather, not scatter.
+    std::vector<int> count(n + 1, 0);
+    for (std::size_t c = 0; c < nc; ++c)
+      for (int k = 0; k < CORNERS; ++k) ++count[mesh.cells[c][k] + 1];
+    for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
+    incident_offsets_ = Kokkos::View<int*, Mem>("tsph::real::incident_offsets", n + 1);
+    incident_ = Kokkos::View<int*, Mem>("tsph::real::incident", count[n]);
+    auto ho = Kokkos::create_mirror_view(incident_offsets_);
+    auto hi = Kokkos::create_mirror_view(incident_);
+    std::vector<int> fill(count.begin(), count.end() - 1);
+    for (std::size_t i = 0; i <= n; ++i) ho(i) = count[i];
+    for (std::size_t c = 0; c < nc; ++c)
+      for (int k = 0; k < CORNERS; ++k) hi(fill[mesh.cells[c][k]]++) = int(c);
+    Kokkos::deep_copy(incident_offsets_, ho);
+    Kokkos::deep_copy(incident_, hi);
+    area0_ = Field("tsph::virtual::initial_measure", nc);
+    mesh_fresh_ = true;
+  }
+
   /// Prescribed values at t^{n+½} and t^{n+1} (host-evaluated time functions, tiny tables).
   void update_prescribed(double t_half, double t_full) {
     for (std::size_t c = 0; c < combos_.size(); ++c)
@@ -252,32 +354,27 @@ class Solver {
   }
 
   /// Virtual positions (cell centroids) and volumes (cell measures); real volumes (method.md §6).
+  /// With moving particles, a cell that inverts or degrades past the scene's quality bounds
+  /// triggers a CGAL re-triangulation (2D); an inverted segment (1D) means particles crossed.
   void update_geometry() {
     Kokkos::Profiling::pushRegion("tsph::geometry");
-    const auto x = real_.positions();
-    const auto vx = virt_.positions();
+    const int bad = cell_geometry();
+    if (bad != INT_MAX) {
+      if (Dim == 1 || mesh_fresh_) {
+        Kokkos::Profiling::popRegion();
+        throw RunFailure("at step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
+                         " s): virtual cell " + std::to_string(bad) +
+                         " is inverted or degenerate: real particles crossed");
+      }
+      retriangulate(bad);
+      if (cell_geometry() != INT_MAX) {
+        Kokkos::Profiling::popRegion();
+        throw RunFailure("at step " + std::to_string(step_) + ": a degenerate cell remains after "
+                         "re-triangulation: real particles crossed or coincide");
+      }
+    }
+    mesh_fresh_ = false;
     const auto vvol = virt_.volume();
-    const auto cells = cells_;
-    Kokkos::View<int, Mem> inverted("tsph::geometry::inverted");
-    Kokkos::deep_copy(exec_, inverted, INT_MAX);
-    Kokkos::parallel_for(
-        "tsph::geometry::virtual", Kokkos::RangePolicy<ExecSpace>(exec_, 0, virt_.size()),
-        KOKKOS_LAMBDA(const int c) {
-          Scalar measure;
-          if constexpr (Dim == 1) {
-            const int a = cells(c, 0), b = cells(c, 1);
-            vx[0](c) = Scalar(0.5) * (x[0](a) + x[0](b));
-            measure = x[0](b) - x[0](a);
-            if (measure < 0) measure = -measure;
-          } else {
-            const int a = cells(c, 0), b = cells(c, 1), d = cells(c, 2);
-            for (int k = 0; k < Dim; ++k) vx[k](c) = (x[k](a) + x[k](b) + x[k](d)) / 3;
-            measure = Scalar(0.5) * ((x[0](b) - x[0](a)) * (x[1](d) - x[1](a)) -
-                                     (x[0](d) - x[0](a)) * (x[1](b) - x[1](a)));
-          }
-          if (!(measure > 0)) Kokkos::atomic_fetch_min(&inverted(), c);
-          vvol(c) = measure;
-        });
     const auto rvol = real_.volume();
     const auto io = incident_offsets_;
     const auto inc = incident_;
@@ -288,24 +385,113 @@ class Solver {
           for (int k = io(i); k < io(i + 1); ++k) v += vvol(inc(k));
           rvol(i) = v / CORNERS;
         });
-    int first = 0;
-    Kokkos::deep_copy(exec_, first, inverted);
     exec_.fence();
     Kokkos::Profiling::popRegion();
-    if (first != INT_MAX)
-      throw RunFailure("at step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
-                       " s): virtual cell " + std::to_string(first) +
-                       " is inverted or degenerate (particles crossed)");
+  }
+
+  /// Centroids and measures of the cells; returns the first cell that is inverted or past the
+  /// quality bounds (INT_MAX: none). A fresh mesh records its measures as the reference.
+  int cell_geometry() {
+    const auto x = real_.positions();
+    const auto vx = virt_.positions();
+    const auto vvol = virt_.volume();
+    const auto cells = cells_;
+    const auto area0 = area0_;
+    const bool fresh = mesh_fresh_;
+    const Scalar min_ratio = Scalar(scene_.virtuals.min_area_ratio);
+    const Scalar max_aspect = Scalar(scene_.virtuals.max_aspect);
+    int first = INT_MAX;
+    Kokkos::parallel_reduce(
+        "tsph::geometry::virtual", Kokkos::RangePolicy<ExecSpace>(exec_, 0, virt_.size()),
+        KOKKOS_LAMBDA(const int c, int& worst) {
+          Scalar measure;
+          bool degraded = false;
+          if constexpr (Dim == 1) {
+            const int a = cells(c, 0), b = cells(c, 1);
+            vx[0](c) = Scalar(0.5) * (x[0](a) + x[0](b));
+            measure = x[0](b) - x[0](a);
+            if (measure < 0) measure = -measure;
+            if (fresh) area0(c) = measure;
+            degraded = !(measure > 0);
+          } else {
+            const int a = cells(c, 0), b = cells(c, 1), d = cells(c, 2);
+            for (int k = 0; k < Dim; ++k) vx[k](c) = (x[k](a) + x[k](b) + x[k](d)) / 3;
+            const Scalar e1x = x[0](b) - x[0](a), e1y = x[1](b) - x[1](a);
+            const Scalar e2x = x[0](d) - x[0](a), e2y = x[1](d) - x[1](a);
+            measure = Scalar(0.5) * (e1x * e2y - e2x * e1y);
+            if (fresh) area0(c) = measure;
+            const Scalar l1 = e1x * e1x + e1y * e1y, l2 = e2x * e2x + e2y * e2y;
+            const Scalar e3x = e2x - e1x, e3y = e2y - e1y, l3 = e3x * e3x + e3y * e3y;
+            const Scalar lmax = l1 > l2 ? (l1 > l3 ? l1 : l3) : (l2 > l3 ? l2 : l3);
+            // aspect = longest edge / its altitude = lmax² / (2 A)
+            degraded = !(measure > 0) || measure < min_ratio * area0(c) ||
+                       lmax > max_aspect * 2 * measure;
+          }
+          vvol(c) = measure;
+          if (degraded && c < worst) worst = c;
+        },
+        Kokkos::Min<int>(first));
+    return first;
+  }
+
+  /// New Delaunay cells from the current real positions (CGAL, host), with the scene's rules.
+  void retriangulate(int trigger) {
+    if (!scene_.cracks.empty())
+      throw RunFailure("at step " + std::to_string(step_) + ": virtual cell " +
+                       std::to_string(trigger) +
+                       " degraded; re-triangulating a cracked body is not supported yet");
+    auto h = real_.to_host();
+    std::vector<double> x(h.size()), y(h.size());
+    for (std::size_t i = 0; i < h.size(); ++i) {
+      x[i] = double(h.position(0)(i));
+      y[i] = double(h.position(Dim - 1)(i));
+    }
+    const Mesh mesh = delaunay_mesh(x, y, scene_.virtuals);
+    log_.push_back("step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
+                   " s): cell " + std::to_string(trigger) +
+                   " inverted or degraded; re-triangulated: " + std::to_string(mesh.cells.size()) +
+                   " cells, " + std::to_string(mesh.dropped) + " dropped");
+    set_mesh(mesh);
+    ++retriangulations_;
   }
 
   void update_weights() {
+    if constexpr (Dim == 2) {
+      if (!scene_.cracks.empty()) {
+        // Visibility criterion (§5.7): the same cracks, seen from either set.
+        CrackVisibility<Scalar, Mem> to_v, to_r;
+        to_v.n = to_r.n = int(scene_.cracks.size());
+        for (int c = 0; c < to_v.n; ++c) {
+          const auto& k = scene_.cracks[c];
+          to_v.crack[c] = to_r.crack[c] = CrackSegment<Scalar>{
+              Scalar(k.mouth[0]), Scalar(k.mouth[1]), Scalar(k.tip[0]), Scalar(k.tip[1])};
+        }
+        if (virtual_face_.extent(0) != virt_.size()) {
+          virtual_face_ = Kokkos::View<int*, Mem>("tsph::virtual::face", virt_.size());
+          virtual_crack_ = Kokkos::View<int*, Mem>("tsph::virtual::crack", virt_.size());
+          Kokkos::deep_copy(virtual_crack_, -1);
+        }
+        to_v.tgt_face = to_r.src_face = virtual_face_;
+        to_v.tgt_crack = to_r.src_crack = virtual_crack_;
+        to_v.src_face = to_r.tgt_face = real_face_;
+        to_v.src_crack = to_r.tgt_crack = real_crack_;
+        weights_with(to_v, to_r);
+        return;
+      }
+    }
+    weights_with(AllVisible(), AllVisible());
+  }
+
+  template <class VisV, class VisR>
+  void weights_with(const VisV& vis_v, const VisR& vis_r) {
     report(compute_pair_weights<Dim, Scalar>(exec_, virt_.positions(), virt_.size(),
                                              real_.positions(), real_.volume(), real_.size(),
-                                             radius_, virtual_rule_, to_virtual_),
+                                             radius_, virtual_rule_, to_virtual_, vis_v),
            virt_, "virtual");
     const auto r = compute_pair_weights<Dim, Scalar>(exec_, real_.positions(), real_.size(),
                                                      virt_.positions(), virt_.volume(),
-                                                     virt_.size(), radius_, real_rule_, to_real_);
+                                                     virt_.size(), radius_, real_rule_, to_real_,
+                                                     vis_r);
     report(r, real_, "real");
     fpm_fallbacks_ = r.fpm_fallbacks;
   }
@@ -484,6 +670,7 @@ class Solver {
         });
   }
 
+ private:
   Scene scene_;
   ExecSpace exec_;
   double dt_ = 0, t_ = 0, t0_ = 0;
@@ -494,11 +681,15 @@ class Solver {
   bool vertex_values_ = true;
   int fpm_fallbacks_ = 0;
   std::vector<std::string> log_;
+  int retriangulations_ = 0;
+  bool mesh_fresh_ = true;
+  Field area0_;
 
   Set real_, virt_;
   Kokkos::Array<Field, Dim> disp_;
   Kokkos::View<int* [3], Mem> cells_;
   Kokkos::View<int*, Mem> incident_offsets_, incident_;
+  Kokkos::View<int*, Mem> real_face_, real_crack_, virtual_face_, virtual_crack_;
   PairWeights<Dim, Scalar, Mem> to_virtual_, to_real_;
   std::vector<BoundaryCombination> combos_;
   Kokkos::View<int*, Mem> mask_, traction_;

@@ -1,0 +1,55 @@
+#pragma once
+// Dynamic stress intensity factor at a crack tip (method.md §9) and tip diagnostics. Host-only.
+//
+// Stress fit: K_app(r) = √(2πr)·σ_nn(tip + r·ahead) on the ligament particles with r in the
+// scene's window (metres), least-squares line, K = intercept at r = 0.
+// Tip mode: the odd–even component of σ_nn over the first four ligament particles ahead of the
+// tip, and of the face opening velocity over the first four face positions behind it, each
+// relative to the mean magnitude there.
+#include <cstddef>
+#include <utility>
+#include <vector>
+
+#include "tsph/initial_state.hpp"
+#include "tsph/scene.hpp"
+
+namespace tsph {
+
+struct SifSample {
+  double k = 0;                 // K (Pa√m)
+  double k_normalised = 0;      // K/(σ0√H)
+  double fit_residual = 0;      // RMS residual of the line fit, normalised like K
+  double opening_velocity = 0;  // at the face position nearest to the tip (m/s)
+  double tip_mode_stress = 0;   // odd–even amplitude / mean |σ_nn|, ligament ahead of the tip
+  double tip_mode_opening = 0;  // odd–even amplitude / mean |opening velocity|, faces behind
+};
+
+class SifSampler {
+ public:
+  SifSampler(const Scene& scene, const InitialState& init);
+
+  /// The real particles whose fields a sample needs (gather them in this order).
+  const std::vector<int>& particles() const { return particles_; }
+  /// `rows`: per particle of particles(), `stride` values: velocity (2), stress (3), displ. (2).
+  SifSample evaluate(const std::vector<double>& rows, int stride) const;
+
+  double t_c() const { return t_c_; }
+  std::size_t fit_points() const { return fit_.size(); }
+
+ private:
+  struct Face {
+    int upper = -1, lower = -1;  // positions in particles_; lower = -1: one-sided (half model)
+  };
+  std::vector<int> particles_;
+  std::vector<std::pair<std::size_t, double>> fit_;  // (position in particles_, r)
+  std::vector<std::size_t> ahead_;
+  std::vector<Face> faces_;
+  int normal_stress_ = 1, normal_axis_ = 1;
+  double body_side_ = 1;  // one-sided faces: +1 when the body lies on the +n side
+  double scale_ = 1, t_c_ = 1;
+};
+
+/// Freund's K(t)/(σ0√H) for a step load σ0 on a semi-infinite crack (method.md §9), t in t_c.
+double freund_normalised(double t_over_tc, double poisson_ratio);
+
+}  // namespace tsph

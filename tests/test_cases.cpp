@@ -1,0 +1,134 @@
+// End to end: the paper's 1D cases (cases/*.toml, method.md §9) through load_scene and
+// run_scene, their output files, and the analytic errors in summary.json.
+//
+// Figures measured with this engine (double precision, Kokkos::OpenMP), and what bounds them:
+//   shock bar, κ = 1.2, C = 1:        masked 1.8e-13 %, unmasked 10.0 %   (method.md: 1e-13 / 10.0)
+//   vibrating bar, κ = 1.2, N = 201:  σ 2.869e-7 %, u 0.002037 %          (method.md: 3e-7 / 0.002)
+//   vibrating bar, κ = 2.4, N = 51:   σ 0.0981 %,   u 0.1359 %            (method.md: 0.46 / 0.63)
+//   vibrating bar, float, N = 201:    σ 4.25e-5 %,  u 0.002035 %
+//   shock bar, C = 1.02:              status "ok", masked 1.46e11 %, unmasked 1.43e11 % (diverged)
+// The runs are deterministic, so the bands below are not noise margins: a factor 1.5 either way
+// around the measured figure lets a legitimate change of a second-order detail through (e.g. how
+// the end particles fall back from FPM to Shepard) while a change of order, a lost boundary
+// condition or a comparison against the wrong time falls outside. The lower bound matters too:
+// an error that suddenly drops by orders of magnitude means the comparison became vacuous.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "tsph/run.hpp"
+#include "tsph/scene.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string case_path(const std::string& name) {
+  return std::string(TSPH_SOURCE_DIR) + "/cases/" + name + ".toml";
+}
+
+/// Runs the scene into <build>/tests/cases_out/<dir> (emptied first) and returns summary.json,
+/// after checking that every output file is there.
+nlohmann::json run_case(const tsph::Scene& scene, const std::string& dir) {
+  const fs::path out = fs::path(TSPH_BINARY_DIR) / "cases_out" / dir;
+  fs::remove_all(out);
+  tsph::RunOptions options;
+  options.out_dir = out.string();
+  const tsph::RunSummary summary = tsph::run_scene(scene, options);
+  for (const char* f : {"probes.csv", "energy.csv", "snapshots.pvd", "summary.json"})
+    EXPECT_TRUE(fs::is_regular_file(out / f)) << (out / f) << " is missing";
+  std::size_t vtp = 0;
+  if (fs::is_directory(out / "snapshots"))
+    for (const auto& e : fs::directory_iterator(out / "snapshots")) vtp += e.path().extension() == ".vtp";
+  EXPECT_GE(vtp, 2u) << "first and last snapshots expected in " << (out / "snapshots");
+  std::ifstream in(out / "summary.json");
+  nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j.at("status").get<std::string>(), summary.status);
+  EXPECT_EQ(j.at("steps").get<long>(), summary.steps);
+  return j;
+}
+
+double error(const nlohmann::json& summary, const std::string& key) {
+  EXPECT_TRUE(summary.at("errors").contains(key)) << "summary.json has no errors." << key;
+  return summary.at("errors").value(key, -1.0);
+}
+
+/// measured/1.5 ≤ value ≤ 1.5·measured (see the header comment).
+void expect_near_measured(double value, double measured, const std::string& what) {
+  EXPECT_GE(value, measured / 1.5) << what;
+  EXPECT_LE(value, measured * 1.5) << what;
+}
+
+TEST(Cases, ShockBarCompactIsExact) {
+  const auto scene = tsph::load_scene(case_path("shock_bar"));
+  const auto s = run_case(scene, "shock_bar");  // read back by output.vtk_readback_run
+  ASSERT_EQ(s.at("status"), "ok") << s.at("message");
+  EXPECT_EQ(s.at("steps"), 400);
+  EXPECT_EQ(s.at("real_particles"), 101);
+  EXPECT_EQ(s.at("virtual_particles"), 100);
+  EXPECT_NEAR(s.at("simulated_time_s").get<double>(), 0.02, 1e-12);
+  // κ = 1.2, C = 1 is exact on the grid; only the samples at the jumps score (method.md §9).
+  EXPECT_LT(error(s, "stress_at_end_masked"), 1e-6);
+  const double unmasked = error(s, "stress_at_end");
+  EXPECT_GT(unmasked, 9.5);
+  EXPECT_LT(unmasked, 10.5);
+}
+
+TEST(Cases, ShockBarAboveCourantOneDiverges) {
+  // method.md §7: for κ < 1.5 the amplification factor exceeds 1 for any C > 1. Measured: the
+  // engine accepts the scene (no stability check, allow_unstable is not consulted), runs all
+  // 393 steps without reaching non-finite values, and scores 1.46e11 % masked. A blow-up guard
+  // that stops the run ("failed") would be just as right, so either outcome passes.
+  const auto scene = tsph::load_scene(case_path("shock_bar"), {"time.courant=1.02"});
+  const auto s = run_case(scene, "shock_bar_c1.02");
+  if (s.at("status") == "failed") {
+    SUCCEED() << "stopped: " << s.at("message");
+  } else {
+    EXPECT_EQ(s.at("status"), "ok");
+    EXPECT_GT(error(s, "stress_at_end_masked"), 1e6) << "C = 1.02 should diverge";
+    EXPECT_GT(error(s, "stress_at_end"), 1e6);
+  }
+}
+
+TEST(Cases, VibratingBarCompact) {
+  const auto scene = tsph::load_scene(case_path("vibrating_bar"));
+  const auto s = run_case(scene, "vibrating_bar");
+  ASSERT_EQ(s.at("status"), "ok") << s.at("message");
+  EXPECT_EQ(s.at("steps"), 100);
+  expect_near_measured(error(s, "stress"), 2.869e-7, "σ error, N = 201, κ = 1.2 (%)");
+  expect_near_measured(error(s, "displacement"), 2.037e-3, "u error, N = 201, κ = 1.2 (%)");
+}
+
+TEST(Cases, VibratingBarWideSupportCoarse) {
+  // method.md §9 quotes 0.46 / 0.63 % for κ = 2.4, N = 51 with linear-exact f_I. This engine and
+  // the independent serial reference (tests/reference) both give the smaller 0.098 / 0.136 %;
+  // the figures here are the engine's, and the discrepancy with method.md is for its owner.
+  const auto scene = tsph::load_scene(case_path("vibrating_bar"),
+                                      {"particles.count=[51]", "kernel.support_ratio=2.4"});
+  const auto s = run_case(scene, "vibrating_bar_51_k2.4");
+  ASSERT_EQ(s.at("status"), "ok") << s.at("message");
+  expect_near_measured(error(s, "stress"), 0.0981, "σ error, N = 51, κ = 2.4 (%)");
+  expect_near_measured(error(s, "displacement"), 0.1359, "u error, N = 51, κ = 2.4 (%)");
+}
+
+TEST(Cases, VibratingBarFloat) {
+  // Single precision: the σ error of the double run (2.9e-7 %) is far below float round-off, so
+  // the float run measures round-off: 4.25e-5 % = 4e-7 relative, about 7 float epsilons. The
+  // bound, 1e-3 % = 1e-5 relative (about 170 epsilons over 100 steps), leaves room for
+  // reordering and FMA but not for a lost digit-order. The displacement error is still the
+  // discretisation's (0.002035 % vs 0.002037 % in double): same band as the double run.
+  const auto scene = tsph::load_scene(case_path("vibrating_bar"), {"precision=\"float\""});
+  ASSERT_EQ(scene.precision, tsph::Precision::Float);
+  const auto s = run_case(scene, "vibrating_bar_float");
+  ASSERT_EQ(s.at("status"), "ok") << s.at("message");
+  EXPECT_LT(error(s, "stress"), 1e-3);
+  EXPECT_GT(error(s, "stress"), 0);
+  expect_near_measured(error(s, "displacement"), 2.037e-3, "u error, float (%)");
+}
+
+}  // namespace
