@@ -22,8 +22,11 @@ bld=$work/kokkos-build-cuda
 buildlog=$work/kokkos-$KOKKOS_VERSION-cuda-build.log
 OPTIONS=(-DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_STANDARD=17 -DCMAKE_CXX_EXTENSIONS=OFF
          -DKokkos_ENABLE_CUDA=ON -DKokkos_ENABLE_SERIAL=ON -DKokkos_ARCH_AMPERE80=ON
-         -DKokkos_ENABLE_CUDA_LAMBDA=ON -DKokkos_ENABLE_TESTS=OFF -DKokkos_ENABLE_EXAMPLES=OFF
-         -DBUILD_SHARED_LIBS=OFF)
+         -DKokkos_ENABLE_CUDA_LAMBDA=ON -DKokkos_ENABLE_CUDA_CONSTEXPR=ON
+         -DKokkos_ENABLE_TESTS=OFF -DKokkos_ENABLE_EXAMPLES=OFF -DBUILD_SHARED_LIBS=OFF)
+# CUDA_LAMBDA: KOKKOS_LAMBDA device lambdas (nvcc --extended-lambda). CUDA_CONSTEXPR: Kokkos adds
+# --expt-relaxed-constexpr to everything that uses it, so device code may call constexpr host
+# functions (tsph::voigt_index, ComponentField<Dim>::index, ...).
 
 log() { printf 'tsph setup-cuda: %s\n' "$*" >&2; }
 

@@ -45,7 +45,8 @@ nlohmann::json run_case(const tsph::Scene& scene, const std::string& dir) {
   std::size_t vtp = 0;
   if (fs::is_directory(out / "snapshots"))
     for (const auto& e : fs::directory_iterator(out / "snapshots")) vtp += e.path().extension() == ".vtp";
-  EXPECT_GE(vtp, 2u) << "first and last snapshots expected in " << (out / "snapshots");
+  // A failed run keeps what it had: the first snapshot at least; a finished one also the last.
+  EXPECT_GE(vtp, summary.status == "ok" ? 2u : 1u) << "snapshots missing in " << (out / "snapshots");
   std::ifstream in(out / "summary.json");
   nlohmann::json j = nlohmann::json::parse(in);
   EXPECT_EQ(j.at("status").get<std::string>(), summary.status);

@@ -1,6 +1,7 @@
 #include "tsph/initial_state.hpp"
 
 #include <cmath>
+#include <algorithm>
 #include <map>
 
 namespace tsph {
@@ -86,6 +87,14 @@ InitialState build_initial_state(const Scene& scene) {
     }
   }
   const std::size_t n = s.x.size();
+  s.min_spacing = scene.min_spacing();
+  if (scene.particles.jitter > 0 || scene.particles.grading != 0) {
+    for (const auto& cell : s.mesh.cells)
+      for (int q = 0; q <= s.dim - 1 + (s.dim == 2); ++q) {
+        const int a = cell[q], b = cell[(q + 1) % (s.dim + 1)];
+        s.min_spacing = std::min(s.min_spacing, std::hypot(s.x[a] - s.x[b], s.y[a] - s.y[b]));
+      }
+  }
   if (s.mesh.cells.empty())
     throw SceneError(scene.file, 0, "particles", "the layout gives no virtual-particle cells");
   s.volume = real_volumes(s.mesh, cell_measures(s.mesh, s.x, s.y), n);

@@ -11,9 +11,9 @@ RunSummary run_1d(const Scene& scene, const RunOptions& options);
 RunSummary run_2d(const Scene& scene, const RunOptions& options);
 }  // namespace detail
 
-double scene_dt(const Scene& scene) {
+double scene_dt(const Scene& scene, double min_spacing) {
   if (scene.time.dt > 0) return scene.time.dt;
-  return scene.time.courant * scene.min_spacing() / scene.material.wave_speed();
+  return scene.time.courant * min_spacing / scene.material.wave_speed();
 }
 
 RunSummary run_scene(const Scene& scene, const RunOptions& options) {

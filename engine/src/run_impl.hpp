@@ -22,6 +22,8 @@ namespace tsph::detail {
 /// Above these the run warns that the scene seems to need moving-particles / jaumann.
 constexpr double STRAIN_WARNING = 0.01;            // 1 % strain
 constexpr double ROTATION_WARNING_RAD = M_PI / 180;  // 1 degree
+/// Runaway bound: velocities ENERGY_FACTOR times the scene's velocity scale, everywhere.
+constexpr double ENERGY_FACTOR = 100;
 
 template <int Dim, class Scalar, class Effects>
 RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
@@ -38,7 +40,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   const auto t_start = std::chrono::steady_clock::now();
 
   const InitialState init = build_initial_state(scene);
-  const double dt = scene_dt(scene);
+  const double dt = scene_dt(scene, init.min_spacing);
   const double ratio = scene.time.end / dt;
   const long steps = std::abs(ratio - std::round(ratio)) < 1e-9 * ratio ? long(std::round(ratio))
                                                                         : long(std::ceil(ratio));
@@ -169,6 +171,37 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     energy.add_row({solver.time(), k, e, k + e});
   };
 
+  // Runaway guard: the total energy may not exceed ENERGY_FACTOR² × the kinetic energy of the
+  // whole body moving at the scene's velocity scale (its largest initial or prescribed velocity,
+  // or stress / (ρc)). A stable run stays orders of magnitude below; an unstable mode grows
+  // exponentially and crosses it within a few dozen steps.
+  const double e_bound = [&]() {
+    const double rho_c = scene.material.density * scene.material.wave_speed();
+    double vs = 0;
+    for (int k = 0; k < COMPONENTS; ++k) {
+      const double to_v = k <= int(Component::VelocityY) ? 1.0 : 1.0 / rho_c;
+      for (double f : init.field[k]) vs = std::max(vs, std::abs(f) * to_v);
+      for (const auto& c : init.combinations)
+        if (c.prescribes(Component(k)))
+          for (int j = 0; j <= 1000; ++j) vs = std::max(vs, std::abs(c.f[k](scene.time.end * j / 1000)) * to_v);
+    }
+    double volume = 0;
+    for (double v : init.volume) volume += v;
+    return ENERGY_FACTOR * ENERGY_FACTOR * 0.5 * scene.material.density * volume * vs * vs;
+  }();
+  auto energy_guard = [&]() {
+    const auto [k, e] = solver.energy();
+    if (!(k + e > e_bound)) return;
+    const auto [i, ei] = solver.most_energetic();
+    throw RunFailure("runaway energy at step " + std::to_string(solver.step_count()) +
+                     " (t = " + std::to_string(solver.time()) + " s): total energy " +
+                     std::to_string(k + e) + " exceeds the bound " + std::to_string(e_bound) +
+                     "; largest at real particle " + std::to_string(i) + " at (" +
+                     std::to_string(init.x[i]) + ", " + std::to_string(init.y[i]) +
+                     ") initially, with energy " + std::to_string(ei) +
+                     ". Lower time.courant (unstable above the limit of method.md §7)");
+  };
+
   // The scene may need an effect it left out: say so once, with the measured value.
   bool warned_strain = false, warned_rotation = false;
   auto effect_warnings = [&]() {
@@ -207,6 +240,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
       const long k = solver.step_count();
       if (opt.guard_every > 0 && (k % opt.guard_every == 0 || k == steps)) {
         solver.check_finite();
+        energy_guard();
         effect_warnings();
       }
       if (o.probe_every > 0 && k % o.probe_every == 0) sample();
@@ -227,7 +261,8 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   sum.simulated_time_s = solver.time();
   sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   sum.particle_steps_per_s = sum.wall_s > 0 ? double(sum.real_particles) * sum.steps / sum.wall_s : 0;
-  sum.extra.emplace_back("courant", scene.material.wave_speed() * dt / scene.min_spacing());
+  sum.extra.emplace_back("courant", scene.material.wave_speed() * dt / init.min_spacing);
+  sum.extra.emplace_back("min_spacing_m", init.min_spacing);
   sum.extra.emplace_back("support_radius_m", scene.kernel.support_ratio * scene.min_spacing());
   sum.extra.emplace_back("neighbour_pairs", double(solver.pair_count()));
   sum.extra.emplace_back("fpm_fallbacks", double(solver.fpm_fallbacks()));

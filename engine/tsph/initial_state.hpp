@@ -34,6 +34,9 @@ struct InitialState {
   // crack_of = the crack a face particle lies on, -1 otherwise.
   std::vector<int> face, crack_of;
   std::size_t split_particles = 0;
+  /// Δx_min of the time step (method.md §7): the nominal spacing of a regular lattice, the
+  /// shortest cell edge of a jittered or graded one.
+  double min_spacing = 0;
   std::size_t size() const { return x.size(); }
 };
 

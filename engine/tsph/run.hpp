@@ -18,7 +18,7 @@ struct RunOptions {
 /// the summary (status "failed") and returns it. Throws SceneError for an invalid set-up.
 RunSummary run_scene(const Scene& scene, const RunOptions& options);
 
-/// Time step of a scene: dt_s, or courant · Δx_min / c.
-double scene_dt(const Scene& scene);
+/// Time step of a scene: dt_s, or courant · Δx_min / c with Δx_min the initial state's.
+double scene_dt(const Scene& scene, double min_spacing);
 
 }  // namespace tsph

@@ -160,6 +160,31 @@ class Solver {
     return Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), out);
   }
 
+  /// The real particle with the largest energy (kinetic + strain), and that energy.
+  std::pair<int, double> most_energetic() const {
+    const auto v = real_.velocities();
+    const auto s = real_.stresses();
+    const auto m = real_.mass();
+    const auto vol = real_.volume();
+    const auto law = law_;
+    using Loc = Kokkos::MaxLoc<double, int>;
+    typename Loc::value_type best;
+    Kokkos::parallel_reduce(
+        "tsph::guard::most_energetic", Kokkos::RangePolicy<ExecSpace>(exec_, 0, real_.size()),
+        KOKKOS_LAMBDA(const int i, typename Loc::value_type& b) {
+          Scalar v2 = 0, si[NS];
+          for (int d = 0; d < Dim; ++d) v2 += v[d](i) * v[d](i);
+          for (int c = 0; c < NS; ++c) si[c] = s[c](i);
+          const double e = 0.5 * double(m(i) * v2) + double(vol(i) * law.energy_density(si));
+          if (e > b.val || (e == b.val && i < b.loc)) {
+            b.val = e;
+            b.loc = i;
+          }
+        },
+        Loc(best));
+    return {best.loc, best.val};
+  }
+
   /// Largest small-strain component |ε| = |De⁻¹σ| over the real particles (engineering shear
   /// halved), for the "needs moving-particles" warning.
   double max_strain() const {
