@@ -5,8 +5,18 @@ add_executable(bench_neighbours bench_neighbours.cpp)
 target_link_libraries(bench_neighbours PRIVATE tsph_bench_main)
 target_include_directories(bench_neighbours PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
+add_executable(bench_step bench_step.cpp)
+target_link_libraries(bench_step PRIVATE tsph_bench_main)
+
+add_executable(bench_ceilings bench_ceilings.cpp)
+target_link_libraries(bench_ceilings PRIVATE tsph_bench_main)
+
 if(TSPH_BUILD_TESTS)
   # Keep the benchmarks building and running: one small size as a test.
   add_test(NAME bench.neighbours.smoke
            COMMAND bench_neighbours --benchmark_filter=/1000$ --benchmark_min_time=0.01)
+  add_test(NAME bench.step.smoke
+           COMMAND bench_step --benchmark_filter=N:1000$ --benchmark_min_time=0.01)
+  add_test(NAME bench.ceilings.smoke
+           COMMAND bench_ceilings --benchmark_filter=BM_Triad/16384|BM_Fma --benchmark_min_time=0.01)
 endif()

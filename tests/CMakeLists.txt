@@ -76,3 +76,9 @@ add_test(NAME output.vtk_readback_run
                  ${CMAKE_CURRENT_BINARY_DIR}/cases_out/shock_bar --expect-points 101)
 set_tests_properties(output.vtk_readback_run PROPERTIES FIXTURES_REQUIRED cases_output)
 # END solver-tests
+
+# Checkpoints: SIGKILL a run at a random moment, resume it, compare with an uninterrupted run.
+add_test(NAME cli.checkpoint_resume
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/checkpoint_resume.sh $<TARGET_FILE:tsph_cli>
+                 ${PROJECT_SOURCE_DIR}/cases)
+set_tests_properties(cli.checkpoint_resume PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")

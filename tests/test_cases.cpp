@@ -6,7 +6,9 @@
 //   vibrating bar, κ = 1.2, N = 201:  σ 2.869e-7 %, u 0.002037 %          (method.md: 3e-7 / 0.002)
 //   vibrating bar, κ = 2.4, N = 51:   σ 0.0981 %,   u 0.1359 %            (method.md: 0.46 / 0.63)
 //   vibrating bar, float, N = 201:    σ 4.25e-5 %,  u 0.002035 %
-//   shock bar, C = 1.02:              status "ok", masked 1.46e11 %, unmasked 1.43e11 % (diverged)
+//   shock bar, C = 1.02:              diverges: stopped by the engine's runaway-energy guard at
+//                                     step 140 (status "failed"); before that guard existed it ran
+//                                     all 393 steps, status "ok", masked 1.46e11 %
 // The runs are deterministic, so the bands below are not noise margins: a factor 1.5 either way
 // around the measured figure lets a legitimate change of a second-order detail through (e.g. how
 // the end particles fall back from FPM to Shepard) while a change of order, a lost boundary
@@ -44,9 +46,11 @@ nlohmann::json run_case(const tsph::Scene& scene, const std::string& dir) {
     EXPECT_TRUE(fs::is_regular_file(out / f)) << (out / f) << " is missing";
   std::size_t vtp = 0;
   if (fs::is_directory(out / "snapshots"))
-    for (const auto& e : fs::directory_iterator(out / "snapshots")) vtp += e.path().extension() == ".vtp";
+    for (const auto& e : fs::directory_iterator(out / "snapshots"))
+      vtp += e.path().extension() == ".vtp";
   // A failed run keeps what it had: the first snapshot at least; a finished one also the last.
-  EXPECT_GE(vtp, summary.status == "ok" ? 2u : 1u) << "snapshots missing in " << (out / "snapshots");
+  EXPECT_GE(vtp, summary.status == "ok" ? 2u : 1u)
+      << "snapshots missing in " << (out / "snapshots");
   std::ifstream in(out / "summary.json");
   nlohmann::json j = nlohmann::json::parse(in);
   EXPECT_EQ(j.at("status").get<std::string>(), summary.status);
@@ -82,18 +86,20 @@ TEST(Cases, ShockBarCompactIsExact) {
 
 TEST(Cases, ShockBarAboveCourantOneDiverges) {
   // method.md §7: for κ < 1.5 the amplification factor exceeds 1 for any C > 1. Measured: the
-  // engine accepts the scene (no stability check, allow_unstable is not consulted), runs all
-  // 393 steps without reaching non-finite values, and scores 1.46e11 % masked. A blow-up guard
-  // that stops the run ("failed") would be just as right, so either outcome passes.
+  // engine accepts the scene (no stability check; allow_unstable is parsed but not consulted)
+  // and its runaway-energy guard stops the run at step 140 of 393 (total energy 2.0e9 J/m² against
+  // the bound 1e5). A run that goes to the end must instead show the divergence in its errors.
   const auto scene = tsph::load_scene(case_path("shock_bar"), {"time.courant=1.02"});
   const auto s = run_case(scene, "shock_bar_c1.02");
   if (s.at("status") == "failed") {
-    SUCCEED() << "stopped: " << s.at("message");
+    EXPECT_LT(s.at("steps").get<long>(), 393) << "failed, yet ran to the end";
+    EXPECT_FALSE(s.at("message").get<std::string>().empty());
   } else {
     EXPECT_EQ(s.at("status"), "ok");
     EXPECT_GT(error(s, "stress_at_end_masked"), 1e6) << "C = 1.02 should diverge";
     EXPECT_GT(error(s, "stress_at_end"), 1e6);
   }
+  // The guard must not fire at C = 1: ShockBarCompactIsExact requires status "ok".
 }
 
 TEST(Cases, VibratingBarCompact) {

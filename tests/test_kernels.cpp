@@ -202,10 +202,13 @@ std::vector<Setup<Dim>> setups() {
   const int n = Dim == 1 ? 21 : 11;
   const double dx = 1.0 / (n - 1);
   // A random cloud: every interior point anywhere within ±0.45 of a spacing (far from a lattice).
-  s.push_back({"random-2.4", perturbed_lattice<Dim>(n, 0.45, 11), targets_with_edges<Dim>(40, dx, 5), 2.4, dx});
-  s.push_back({"perturbed-2.4", perturbed_lattice<Dim>(n, 0.2, 3), targets_with_edges<Dim>(40, dx, 6), 2.4, dx});
+  s.push_back({"random-2.4", perturbed_lattice<Dim>(n, 0.45, 11),
+               targets_with_edges<Dim>(40, dx, 5), 2.4, dx});
+  s.push_back({"perturbed-2.4", perturbed_lattice<Dim>(n, 0.2, 3),
+               targets_with_edges<Dim>(40, dx, 6), 2.4, dx});
   if constexpr (Dim == 2)
-    s.push_back({"perturbed-1.4", perturbed_lattice<Dim>(n, 0.1, 4), targets_with_edges<Dim>(40, dx, 7), 1.4, dx});
+    s.push_back({"perturbed-1.4", perturbed_lattice<Dim>(n, 0.1, 4),
+                 targets_with_edges<Dim>(40, dx, 7), 1.4, dx});
   return s;
 }
 
@@ -245,7 +248,8 @@ void fpm_value_and_corrected_gradient_reproduce_linear_fields() {
     const auto ws = weights<Dim, Exec>(s.tgt, s.src, s.kappa * s.dx, tsph::ValueRule::Shepard);
     const auto es = errors<Dim>(ws, s.tgt, s.src, f);
     EXPECT_LT(es.gradient, 1e-10) << s.name << ": Shepard-rule gradient";
-    EXPECT_GT(es.value, 1e-3) << s.name << ": Shepard value at the edges should not be linear-exact";
+    EXPECT_GT(es.value, 1e-3) << s.name
+                              << ": Shepard value at the edges should not be linear-exact";
   }
 }
 
@@ -261,12 +265,24 @@ void plain_gradient_does_not_reproduce_linear_fields() {
   }
 }
 
-TYPED_TEST(Kernels, CorrectedValueReproducesConstants1D) { corrected_value_reproduces_constants<1, TypeParam>(); }
-TYPED_TEST(Kernels, CorrectedValueReproducesConstants2D) { corrected_value_reproduces_constants<2, TypeParam>(); }
-TYPED_TEST(Kernels, LinearFieldsExact1D) { fpm_value_and_corrected_gradient_reproduce_linear_fields<1, TypeParam>(); }
-TYPED_TEST(Kernels, LinearFieldsExact2D) { fpm_value_and_corrected_gradient_reproduce_linear_fields<2, TypeParam>(); }
-TYPED_TEST(Kernels, PlainGradientIsNotLinearExact1D) { plain_gradient_does_not_reproduce_linear_fields<1, TypeParam>(); }
-TYPED_TEST(Kernels, PlainGradientIsNotLinearExact2D) { plain_gradient_does_not_reproduce_linear_fields<2, TypeParam>(); }
+TYPED_TEST(Kernels, CorrectedValueReproducesConstants1D) {
+  corrected_value_reproduces_constants<1, TypeParam>();
+}
+TYPED_TEST(Kernels, CorrectedValueReproducesConstants2D) {
+  corrected_value_reproduces_constants<2, TypeParam>();
+}
+TYPED_TEST(Kernels, LinearFieldsExact1D) {
+  fpm_value_and_corrected_gradient_reproduce_linear_fields<1, TypeParam>();
+}
+TYPED_TEST(Kernels, LinearFieldsExact2D) {
+  fpm_value_and_corrected_gradient_reproduce_linear_fields<2, TypeParam>();
+}
+TYPED_TEST(Kernels, PlainGradientIsNotLinearExact1D) {
+  plain_gradient_does_not_reproduce_linear_fields<1, TypeParam>();
+}
+TYPED_TEST(Kernels, PlainGradientIsNotLinearExact2D) {
+  plain_gradient_does_not_reproduce_linear_fields<2, TypeParam>();
+}
 
 TYPED_TEST(Kernels, SingularCorrectionIsReported) {
   // 2D: one neighbour gives a rank-1 M, none gives M = 0. Target 0 is regular (a full
@@ -292,7 +308,8 @@ TYPED_TEST(Kernels, SingularCorrectionIsReported) {
     src.x.push_back({5.0});
     src.volume.push_back(0.25);
     const Points<1> tgt = {{0.4}, {9.0}};
-    EXPECT_EQ((weights<1, TypeParam>(tgt, src, 0.6, tsph::ValueRule::Fpm).report.singular_target), 1);
+    EXPECT_EQ((weights<1, TypeParam>(tgt, src, 0.6, tsph::ValueRule::Fpm).report.singular_target),
+              1);
     const Points<1> same = {{0.4}, {5.0}};
     const auto w = weights<1, TypeParam>(same, src, 0.6, tsph::ValueRule::Fpm);
     EXPECT_EQ(w.report.singular_target, 1);
@@ -357,7 +374,8 @@ TEST(CubicSpline, DerivativeMatchesFiniteDifferences) {
   }
   // ∇_I W(|x_J − x_I|) against central differences in x_I, off the axes.
   const double xi[2] = {0.1, -0.2};
-  for (const auto& xj : std::vector<std::array<double, 2>>{{0.5, 0.1}, {-0.6, 0.3}, {0.2, 0.9}, {0.12, -0.15}}) {
+  for (const auto& xj :
+       std::vector<std::array<double, 2>>{{0.5, 0.1}, {-0.6, 0.3}, {0.2, 0.9}, {0.12, -0.15}}) {
     double dx[2] = {xj[0] - xi[0], xj[1] - xi[1]};
     const double r = std::hypot(dx[0], dx[1]);
     double grad[2];

@@ -15,9 +15,9 @@ namespace {
 
 using tsph::Component;
 
-constexpr double SIGMA_A = 5.0e3;  // Pa
-constexpr double OMEGA = 2.0;      // rad/s, counter-clockwise
-constexpr int STEPS = 800;         // to +45°
+constexpr double SIGMA_A = 5.0e3;     // Pa
+constexpr double OMEGA = 2.0;         // rad/s, counter-clockwise
+constexpr int STEPS = 800;            // to +45°
 constexpr double CX = 0.3, CY = 0.3;  // plate centre, the rotation axis
 
 tsph::SpaceFunction linear(double c0, double cx, double cy) {
@@ -47,8 +47,8 @@ tsph::Scene rotating_plate(bool jaumann) {
 }
 
 struct Turned {
-  double angle;                // mean turned angle of the particles about the centre, rad
-  double s11, s22, s12;        // stress, worst-case over particles for s12 (see below)
+  double angle;                       // mean turned angle of the particles about the centre, rad
+  double s11, s22, s12;               // stress, worst-case over particles for s12 (see below)
   double max_s12_dev, max_trace_dev;  // largest |σ12 − σa/2| and |tr σ − σa| over particles
   double max_abs_s12;
 };

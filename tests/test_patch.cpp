@@ -167,8 +167,9 @@ Scene uniform_stress_scene(tsph::MaterialModel model, bool traction, bool correc
     g.where.kind = kind;
     g.where.a = {c, 0, 0, 0};
     const bool x_normal = std::abs(nx) > 0.5;
-    g.prescribed = {{x_normal ? Component::StressXX : Component::StressYY, constant(x_normal ? sxx : syy)},
-                    {Component::StressXY, constant(sxy)}};
+    g.prescribed = {
+        {x_normal ? Component::StressXX : Component::StressYY, constant(x_normal ? sxx : syy)},
+        {Component::StressXY, constant(sxy)}};
     g.traction = true;
     g.normal = {nx, ny};
     s.boundaries.push_back(g);
@@ -196,7 +197,8 @@ std::pair<double, bool> max_velocity(const Scene& scene, int steps) {
     if (v > worst) {
       worst = v;
       const double x0 = scene.particles.origin[0], y0 = scene.particles.origin[1];
-      const double d = std::min({init.x[i] - x0, x0 + LX - init.x[i], init.y[i] - y0, y0 + LY - init.y[i]});
+      const double d =
+          std::min({init.x[i] - x0, x0 + LX - init.x[i], init.y[i] - y0, y0 + LY - init.y[i]});
       worst_near_edge = d < 2.5 * DX;
     }
   }
@@ -206,7 +208,8 @@ std::pair<double, bool> max_velocity(const Scene& scene, int steps) {
 TYPED_TEST(Patch, UniformStressGivesNoAcceleration) {
   for (auto model : {tsph::MaterialModel::PlaneStrain, tsph::MaterialModel::PlaneStress})
     for (bool traction : {true, false}) {
-      const auto [v, near_edge] = max_velocity<TypeParam>(uniform_stress_scene(model, traction, true), 5);
+      const auto [v, near_edge] =
+          max_velocity<TypeParam>(uniform_stress_scene(model, traction, true), 5);
       EXPECT_LT(v, 1e-12) << model_name(model) << (traction ? ", traction edges" : ", free edges");
     }
 }
@@ -214,7 +217,8 @@ TYPED_TEST(Patch, UniformStressGivesNoAcceleration) {
 TYPED_TEST(Patch, UncorrectedKernelAcceleratesUniformStressNearEdges) {
   for (auto model : {tsph::MaterialModel::PlaneStrain, tsph::MaterialModel::PlaneStress})
     for (bool traction : {true, false}) {
-      const auto [v, near_edge] = max_velocity<TypeParam>(uniform_stress_scene(model, traction, false), 1);
+      const auto [v, near_edge] =
+          max_velocity<TypeParam>(uniform_stress_scene(model, traction, false), 1);
       EXPECT_GT(v, 1e-2) << model_name(model) << (traction ? ", traction edges" : ", free edges");
       EXPECT_TRUE(near_edge) << "the largest spurious acceleration should sit at the edges";
     }

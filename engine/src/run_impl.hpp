@@ -8,6 +8,7 @@
 #include <iostream>
 #include <limits>
 #include <memory>
+#include <sstream>
 
 #include "tsph/analytic.hpp"
 #include "tsph/backend.hpp"
@@ -24,6 +25,30 @@ constexpr double STRAIN_WARNING = 0.01;            // 1 % strain
 constexpr double ROTATION_WARNING_RAD = M_PI / 180;  // 1 degree
 /// Runaway bound: velocities ENERGY_FACTOR times the scene's velocity scale, everywhere.
 constexpr double ENERGY_FACTOR = 100;
+
+/// A time series kept as rows (for the errors and for checkpoints), written as CSV.
+struct Series {
+  std::string name;
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> rows;
+  void add(std::vector<double> row) { rows.push_back(std::move(row)); }
+  void write(const std::filesystem::path& dir) const {
+    CsvSeries csv(columns);
+    for (const auto& r : rows) csv.add_row(r);
+    csv.write((dir / (name + ".csv")).string());
+  }
+  void save(Checkpoint& c) const {
+    std::vector<double> flat;
+    for (const auto& r : rows) flat.insert(flat.end(), r.begin(), r.end());
+    c.reals["series." + name] = flat;
+  }
+  void restore(const Checkpoint& c) {
+    const auto& flat = c.real("series." + name);
+    rows.clear();
+    for (std::size_t i = 0; i + columns.size() <= flat.size(); i += columns.size())
+      rows.emplace_back(flat.begin() + i, flat.begin() + i + columns.size());
+  }
+};
 
 template <int Dim, class Scalar, class Effects>
 RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
@@ -66,10 +91,9 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     for (int c = 0; c < NS; ++c) columns.push_back(p.name + ".stress_" + voigt_names[c]);
     for (int d = 0; d < Dim; ++d) columns.push_back(p.name + ".displacement_" + axis[d]);
   }
-  CsvSeries probes(columns);
-  std::vector<std::vector<double>> probe_rows;  // the same samples, for the analytic errors
-  CsvSeries energy({"t", "kinetic", "strain", "total"});
-  PvdIndex pvd;
+  Series probes{"probes", columns, {}};
+  Series energy{"energy", {"t", "kinetic", "strain", "total"}, {}};
+  std::vector<std::pair<double, std::string>> pvd;  // snapshots written so far
   const std::filesystem::path out(opt.out_dir);
   if (opt.write_files) std::filesystem::create_directories(out / "snapshots");
 
@@ -86,9 +110,10 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   // Stress intensity at a crack tip (method.md §9), sampled every sif.every steps.
   std::unique_ptr<SifSampler> sif;
   Kokkos::View<int*, typename S::Mem> sif_view;
-  std::vector<std::vector<double>> sif_rows;  // the same samples, for the errors
-  CsvSeries sif_series({"t", "t_over_tc", "K", "K_normalised", "fit_residual",
-                        "opening_velocity", "tip_mode_stress", "tip_mode_opening"});
+  Series sif_series{"sif",
+                    {"t", "t_over_tc", "K", "K_normalised", "fit_residual", "opening_velocity",
+                     "tip_mode_stress", "tip_mode_opening"},
+                    {}};
   if (scene.sif.enabled) {
     if constexpr (Dim == 2) {
       sif = std::make_unique<SifSampler>(scene, init);
@@ -107,8 +132,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     std::vector<double> row{solver.time(), solver.time() / sif->t_c(), x.k, x.k_normalised,
                             x.fit_residual, x.opening_velocity, x.tip_mode_stress,
                             x.tip_mode_opening};
-    sif_series.add_row(row);
-    sif_rows.push_back(std::move(row));
+    sif_series.add(std::move(row));
   };
 
   auto snapshot = [&]() {
@@ -153,8 +177,10 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     char name[64];
     std::snprintf(name, sizeof name, "snapshots/real_%06ld.vtp", solver.step_count());
     write_vtp((out / name).string(), snap);
-    pvd.add(solver.time(), name);
-    pvd.write((out / "snapshots.pvd").string());
+    pvd.emplace_back(solver.time(), name);
+    PvdIndex index;
+    for (const auto& [t, f] : pvd) index.add(t, f);
+    index.write((out / "snapshots.pvd").string());
   };
   auto sample = [&]() {
     if (!probe_index.empty()) {
@@ -162,13 +188,12 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
       const auto g = solver.gather(probe_view);
       for (std::size_t k = 0; k < g.extent(0); ++k)
         for (std::size_t f = 0; f < g.extent(1); ++f) row.push_back(g(k, f));
-      probes.add_row(row);
-      probe_rows.push_back(std::move(row));
+      probes.add(std::move(row));
     }
   };
   auto sample_energy = [&]() {
     auto [k, e] = solver.energy();
-    energy.add_row({solver.time(), k, e, k + e});
+    energy.add({solver.time(), k, e, k + e});
   };
 
   // Runaway guard: the total energy may not exceed ENERGY_FACTOR² × the kinetic energy of the
@@ -228,14 +253,69 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     }
   };
 
+  auto write_series = [&]() {
+    if (sif) sif_series.write(out);
+    if (!probes.rows.empty()) probes.write(out);
+    energy.write(out);
+  };
+  // A checkpoint holds everything a resumed run needs to continue bit for bit, and the series
+  // so far (also written out, so a killed run leaves its outputs up to the checkpoint).
+  auto checkpoint = [&]() {
+    Checkpoint c;
+    c.text["scene.file"] = scene.file;
+    c.text["scene.text"] = opt.scene_text;
+    std::string ov;
+    for (const auto& o : opt.overrides) ov += o + "\n";
+    c.text["scene.overrides"] = ov;
+    c.text["run.precision"] = sizeof(Scalar) == 4 ? "float" : "double";
+    solver.save(c);
+    probes.save(c);
+    energy.save(c);
+    sif_series.save(c);
+    std::vector<double> times;
+    std::string files;
+    for (const auto& [t, f] : pvd) {
+      times.push_back(t);
+      files += f + "\n";
+    }
+    c.reals["pvd.times"] = times;
+    c.text["pvd.files"] = files;
+    c.integers["run.warned"] = {warned_strain, warned_rotation};
+    std::string w;
+    for (const auto& x : sum.warnings) w += x + "\n";
+    c.text["run.warnings"] = w;
+    write_series();
+    write_checkpoint(checkpoint_path(out.string()), c);
+  };
+
   const auto& o = scene.output;
   ProgressLine progress(steps, o.progress);
-  sample();
-  sample_energy();
-  sample_sif();
-  snapshot();
+  if (opt.resume) {
+    const Checkpoint& c = *opt.resume;
+    solver.restore(c);
+    probes.restore(c);
+    energy.restore(c);
+    sif_series.restore(c);
+    const auto& times = c.real("pvd.times");
+    std::istringstream files(c.string("pvd.files"));
+    std::string f;
+    for (std::size_t k = 0; k < times.size() && std::getline(files, f); ++k)
+      pvd.emplace_back(times[k], f);
+    const auto& warned = c.integer("run.warned");
+    warned_strain = warned.at(0);
+    warned_rotation = warned.at(1);
+    std::istringstream ws(c.string("run.warnings"));
+    for (std::string line; std::getline(ws, line);) sum.warnings.push_back(line);
+    std::cerr << "tsph: resumed at step " << solver.step_count() << " (t = " << solver.time()
+              << " s)\n";
+  } else {
+    sample();
+    sample_energy();
+    sample_sif();
+    snapshot();
+  }
   try {
-    for (long n = 0; n < steps; ++n) {
+    while (solver.step_count() < steps) {
       solver.step();
       const long k = solver.step_count();
       if (opt.guard_every > 0 && (k % opt.guard_every == 0 || k == steps)) {
@@ -247,6 +327,9 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
       if (o.energy_every > 0 && k % o.energy_every == 0) sample_energy();
       if (sif && k % scene.sif.every == 0) sample_sif();
       if (o.snapshot_every > 0 && k % o.snapshot_every == 0 && k != steps) snapshot();
+      if (opt.write_files && opt.checkpoint_every > 0 && k % opt.checkpoint_every == 0 &&
+          k != steps)
+        checkpoint();
       progress.update(k, solver.time());
     }
     progress.finish();
@@ -280,7 +363,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     const double xp = init.x[probe_index[p]] - x0;
     const std::size_t stride = 2 * Dim + NS, col = 1 + p * stride + Dim;  // stress_xx of probe p
     std::vector<double> t, num, ex;
-    for (const auto& row : probe_rows) {
+    for (const auto& row : probes.rows) {
       const double tr = row[0];
       t.push_back(tr);
       num.push_back(row[col]);
@@ -312,7 +395,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     // Normalised K against multiplier × Freund on the t/t_c window (method.md §9).
     std::vector<double> num, ex;
     double max_rel = 0, before = 0;
-    for (const auto& row : sif_rows) {
+    for (const auto& row : sif_series.rows) {
       const double tc = row[1], kn = row[3];
       if (tc < 0.95) before = std::max(before, std::abs(kn));
       if (tc < ref.window_tc[0] || tc > ref.window_tc[1]) continue;
@@ -325,17 +408,15 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     sum.extra.emplace_back("K_max_relative_error_percent", 100 * max_rel);
     sum.extra.emplace_back("K_before_0.95tc_max_abs", before);
   }
-  if (sif && sif_series.rows()) {
-    const auto& last = sif_rows.back();
+  if (sif && !sif_series.rows.empty()) {
+    const auto& last = sif_series.rows.back();
     sum.extra.emplace_back("tip_mode_stress_final", last[6]);
     sum.extra.emplace_back("tip_mode_opening_final", last[7]);
     sum.extra.emplace_back("sif_fit_points", double(sif->fit_points()));
   }
 
   if (opt.write_files) {
-    if (sif) sif_series.write((out / "sif.csv").string());
-    if (probes.rows()) probes.write((out / "probes.csv").string());
-    energy.write((out / "energy.csv").string());
+    write_series();
     write_summary_json((out / "summary.json").string(), sum);
   }
   return sum;

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "tsph/checkpoint.hpp"
 #include "tsph/corrected_operators.hpp"
 #include "tsph/elasticity.hpp"
 #include "tsph/initial_state.hpp"
@@ -117,6 +118,61 @@ class Solver {
     t_ = t_full;
     ++step_;
     Kokkos::Profiling::popRegion();
+  }
+
+  /// The state a resumed run needs, bit for bit: real fields (as doubles, exact for float too),
+  /// displacement, virtual-cell connectivity and reference measures, time and step.
+  void save(Checkpoint& c) const {
+    auto column = [](const Field& f) {
+      auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), f);
+      return std::vector<double>(h.data(), h.data() + h.extent(0));
+    };
+    const char* axis[3] = {"x", "y", "z"};
+    for (int d = 0; d < Dim; ++d) {
+      c.reals[std::string("real.position_") + axis[d]] = column(real_.position(d));
+      c.reals[std::string("real.velocity_") + axis[d]] = column(real_.velocity(d));
+      c.reals[std::string("real.displacement_") + axis[d]] = column(disp_[d]);
+    }
+    for (int k = 0; k < NS; ++k) c.reals["real.stress_" + std::to_string(k)] = column(real_.stress(k));
+    c.reals["virtual.initial_measure"] = column(area0_);
+    auto hc = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), cells_);
+    std::vector<std::int64_t> cells(hc.extent(0) * 3);
+    for (std::size_t i = 0; i < hc.extent(0); ++i)
+      for (int k = 0; k < 3; ++k) cells[3 * i + k] = hc(i, k);
+    c.integers["virtual.cells"] = cells;
+    c.integers["solver.step"] = {step_};
+    c.integers["solver.retriangulations"] = {retriangulations_};
+    c.reals["solver.time"] = {t_};
+  }
+
+  /// Continues from a saved state (same scene, same initial state).
+  void restore(const Checkpoint& c) {
+    auto fill = [](const Field& f, const std::vector<double>& v) {
+      if (v.size() != f.extent(0)) throw std::runtime_error("checkpoint does not match the scene");
+      auto h = Kokkos::create_mirror_view(f);
+      for (std::size_t i = 0; i < v.size(); ++i) h(i) = Scalar(v[i]);
+      Kokkos::deep_copy(f, h);
+    };
+    const auto& cells = c.integer("virtual.cells");
+    Mesh mesh;
+    mesh.dim = Dim;
+    for (std::size_t i = 0; i + 2 < cells.size(); i += 3)
+      mesh.cells.push_back({int(cells[i]), int(cells[i + 1]), int(cells[i + 2])});
+    set_mesh(mesh);
+    const char* axis[3] = {"x", "y", "z"};
+    for (int d = 0; d < Dim; ++d) {
+      fill(real_.position(d), c.real(std::string("real.position_") + axis[d]));
+      fill(real_.velocity(d), c.real(std::string("real.velocity_") + axis[d]));
+      fill(disp_[d], c.real(std::string("real.displacement_") + axis[d]));
+    }
+    for (int k = 0; k < NS; ++k) fill(real_.stress(k), c.real("real.stress_" + std::to_string(k)));
+    fill(area0_, c.real("virtual.initial_measure"));
+    mesh_fresh_ = false;
+    step_ = long(c.integer("solver.step").at(0));
+    retriangulations_ = int(c.integer("solver.retriangulations").at(0));
+    t_ = c.real("solver.time").at(0);
+    update_geometry();  // recomputes the volumes from the restored positions, as the run did
+    update_weights();
   }
 
   /// Kinetic and strain energy of the real particles (method.md §1), per unit area/section.
