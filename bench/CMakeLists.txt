@@ -19,4 +19,20 @@ if(TSPH_BUILD_TESTS)
            COMMAND bench_step --benchmark_filter=N:1000$ --benchmark_min_time=0.01)
   add_test(NAME bench.ceilings.smoke
            COMMAND bench_ceilings --benchmark_filter=BM_Triad/16384|BM_Fma --benchmark_min_time=0.01)
+  # BEGIN acc
+  # The accuracy-cost study's smoke subset (bench/studies/accuracy_cost.py --quick, < 1 min): every
+  # run must succeed (the unstable one must blow up) and the vibrating bar must converge.
+  add_test(NAME study.accuracy_cost.quick
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/studies/accuracy_cost.py --quick
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/study_accuracy_cost_quick)
+  set_tests_properties(study.accuracy_cost.quick PROPERTIES
+                       ENVIRONMENT "TSPH_BUILD=${PROJECT_BINARY_DIR};OMP_PROC_BIND=false"
+                       TIMEOUT 300)
+  # END acc
 endif()
+
+# BEGIN tensile
+# Driver of the tensile-instability and spinning-disk studies (bench/studies/tensile.py).
+add_executable(tsph_tensile_study tensile_study.cpp)
+target_link_libraries(tsph_tensile_study PRIVATE tsph::engine)
+# END tensile

@@ -6,7 +6,7 @@ int main(int argc, char** argv) {
   Kokkos::ScopeGuard kokkos(argc, argv);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::AddCustomContext("kokkos_threads", std::to_string(Kokkos::OpenMP::concurrency()));
+  benchmark::AddCustomContext("kokkos_threads", std::to_string(Kokkos::DefaultHostExecutionSpace::concurrency()));
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

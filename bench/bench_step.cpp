@@ -69,6 +69,7 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -396,6 +397,11 @@ const bool registered = [] {
   for (long n : {1000L, 10000L, 100000L, 1000000L}) {
     add_config<2, double>(n);
     add_config<2, float>(n);
+  }
+  // TSPH_BENCH_LARGE=1 adds N = 10^7 in 2D (for a GPU: bench/gpu/run.sh; about 6 GB).
+  if (const char* large = std::getenv("TSPH_BENCH_LARGE"); large && std::string(large) == "1") {
+    add_config<2, double>(10000000L);
+    add_config<2, float>(10000000L);
   }
   for (long n : {1000L, 10000L, 100000L, 1000000L}) {
     add_config<1, double>(n);

@@ -11,6 +11,7 @@ add_library(tsph_host STATIC
   src/initial_state.cpp
   src/sif.cpp
   src/checkpoint.cpp
+  src/stability.cpp
 )
 add_library(tsph::host ALIAS tsph_host)
 target_include_directories(tsph_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

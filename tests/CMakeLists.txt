@@ -82,3 +82,95 @@ add_test(NAME cli.checkpoint_resume
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/checkpoint_resume.sh $<TARGET_FILE:tsph_cli>
                  ${PROJECT_SOURCE_DIR}/cases)
 set_tests_properties(cli.checkpoint_resume PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
+
+# BEGIN stab (owner: stability suite)
+# cases/stability/*.toml through run_scene and the Solver, outputs under
+# ${CMAKE_CURRENT_BINARY_DIR}/stability_out; one run (shared output directories), on 1 thread:
+# the problems are small (51 to 8241 particles), and spinning threads on a loaded CI machine
+# cost more than they gain.
+add_executable(unit_stability test_main.cpp test_stability.cpp)
+target_link_libraries(unit_stability PRIVATE tsph::engine GTest::gtest)
+target_compile_definitions(unit_stability PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                  TSPH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+add_test(NAME unit_stability COMMAND unit_stability --kokkos-threads=1)
+set_tests_properties(unit_stability PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
+# END stab
+
+# BEGIN hostile (owner: hostile input)
+# libFuzzer target for the scene parser and validator, built by clang++ whatever compiler the
+# main build uses: its two host-only sources are compiled directly and linked with the same
+# toml++ library as the engine. Without clang++ and its libFuzzer runtime (Debian: clang,
+# libclang-rt-dev; cmake/setup-deps.sh installs them) fuzz.scene is skipped with a message.
+# Longer runs: tests/fuzz/run.sh SECONDS (see tests/fuzz/README.md).
+set(TSPH_FUZZ_SECONDS 30 CACHE STRING "How long the fuzz.scene ctest fuzzes, seconds")
+find_program(TSPH_FUZZ_CXX NAMES clang++ clang++-14 clang++-15 clang++-16
+             DOC "clang++ with libFuzzer, for tests/fuzz/fuzz_scene.cpp")
+if(TSPH_FUZZ_CXX AND NOT DEFINED TSPH_FUZZ_WORKS)
+  set(_probe ${CMAKE_CURRENT_BINARY_DIR}/fuzz_probe)
+  file(WRITE ${_probe}.cpp
+       "#include <cstddef>\n#include <cstdint>\n"
+       "extern \"C\" int LLVMFuzzerTestOneInput(const std::uint8_t*, std::size_t) { return 0; }\n")
+  execute_process(COMMAND ${TSPH_FUZZ_CXX} -fsanitize=fuzzer,address,undefined ${_probe}.cpp
+                          -o ${_probe}
+                  RESULT_VARIABLE _rc OUTPUT_QUIET ERROR_QUIET)
+  if(_rc EQUAL 0)
+    set(TSPH_FUZZ_WORKS ON CACHE INTERNAL "clang++ links -fsanitize=fuzzer")
+  else()
+    set(TSPH_FUZZ_WORKS OFF CACHE INTERNAL "clang++ links -fsanitize=fuzzer")
+  endif()
+endif()
+if(TSPH_FUZZ_CXX AND TSPH_FUZZ_WORKS)
+  set(_fuzz_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_scene.cpp
+                    ${PROJECT_SOURCE_DIR}/engine/src/scene.cpp
+                    ${PROJECT_SOURCE_DIR}/engine/src/scene_toml.cpp)
+  set(_toml tomlplusplus::tomlplusplus)
+  get_target_property(_toml_type ${_toml} TYPE)
+  if(_toml_type STREQUAL "INTERFACE_LIBRARY")
+    set(_toml_link "")  # header-only toml++
+  else()
+    set(_toml_link $<TARGET_FILE:${_toml}>)
+  endif()
+  # Its include directories, less the system ones (an explicit -I/usr/include breaks the
+  # #include_next chain of the C++ headers).
+  get_target_property(_toml_includes ${_toml} INTERFACE_INCLUDE_DIRECTORIES)
+  set(_fuzz_includes "")
+  foreach(_dir IN LISTS _toml_includes)
+    if(NOT _dir IN_LIST CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES AND NOT _dir STREQUAL "/usr/include")
+      list(APPEND _fuzz_includes -I${_dir})
+    endif()
+  endforeach()
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fuzz)
+  add_custom_command(
+    OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/fuzz/fuzz_scene
+    COMMAND ${TSPH_FUZZ_CXX} -std=c++17 -O1 -g -fno-omit-frame-pointer
+            -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
+            "$<TARGET_PROPERTY:${_toml},INTERFACE_COMPILE_OPTIONS>"
+            ${_fuzz_includes}
+            -I${PROJECT_SOURCE_DIR}/engine ${_fuzz_sources} ${_toml_link}
+            -o ${CMAKE_CURRENT_BINARY_DIR}/fuzz/fuzz_scene
+    DEPENDS ${_fuzz_sources} ${PROJECT_SOURCE_DIR}/engine/tsph/scene.hpp
+    COMMENT "Building the libFuzzer target fuzz_scene with ${TSPH_FUZZ_CXX}"
+    COMMAND_EXPAND_LISTS VERBATIM)
+  add_custom_target(fuzz_scene ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/fuzz/fuzz_scene)
+  add_test(NAME fuzz.scene COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${TSPH_FUZZ_SECONDS})
+  set_tests_properties(fuzz.scene PROPERTIES
+    ENVIRONMENT "FUZZ_SCENE=${CMAKE_CURRENT_BINARY_DIR}/fuzz/fuzz_scene;FUZZ_WORK=${CMAKE_CURRENT_BINARY_DIR}/fuzz/work"
+    TIMEOUT 600)
+else()
+  add_test(NAME fuzz.scene
+           COMMAND sh -c "echo 'fuzz.scene skipped: no clang++ that links -fsanitize=fuzzer (install clang and libclang-rt-dev: cmake/setup-deps.sh)'; exit 77")
+  set_tests_properties(fuzz.scene PROPERTIES SKIP_RETURN_CODE 77)
+endif()
+# END hostile
+
+# BEGIN tensile
+# Tensile-instability baselines and the spinning disk (docs/stability/tensile.md): one run each
+# on 2 threads (the cases are small end-to-end runs, not per-backend unit tests).
+foreach(t tensile disk)
+  add_executable(unit_${t} test_main.cpp test_${t}.cpp)
+  target_link_libraries(unit_${t} PRIVATE tsph::engine GTest::gtest)
+  target_compile_definitions(unit_${t} PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_test(NAME unit_${t} COMMAND unit_${t} --kokkos-threads=2)
+  set_tests_properties(unit_${t} PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
+endforeach()
+# END tensile

@@ -25,6 +25,7 @@
 
 #include "tsph/run.hpp"
 #include "tsph/scene.hpp"
+#include "tsph/stability.hpp"
 
 namespace {
 
@@ -84,22 +85,61 @@ TEST(Cases, ShockBarCompactIsExact) {
   EXPECT_LT(unmasked, 10.5);
 }
 
-TEST(Cases, ShockBarAboveCourantOneDiverges) {
-  // method.md §7: for κ < 1.5 the amplification factor exceeds 1 for any C > 1. Measured: the
-  // engine accepts the scene (no stability check; allow_unstable is parsed but not consulted)
-  // and its runaway-energy guard stops the run at step 140 of 393 (total energy 2.0e9 J/m² against
-  // the bound 1e5). A run that goes to the end must instead show the divergence in its errors.
+TEST(Cases, ShockBarAboveCourantOneIsRefused) {
+  // method.md §7: for κ < 1.5 the amplification factor exceeds 1 for any C > 1. The engine
+  // refuses such a scene before it writes anything, naming the key and the limit.
   const auto scene = tsph::load_scene(case_path("shock_bar"), {"time.courant=1.02"});
+  const fs::path out = fs::path(TSPH_BINARY_DIR) / "cases_out" / "shock_bar_refused";
+  fs::remove_all(out);
+  tsph::RunOptions o;
+  o.out_dir = out.string();
+  try {
+    tsph::run_scene(scene, o);
+    FAIL() << "C = 1.02 at κ = 1.2 was not refused";
+  } catch (const tsph::SceneError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("time.courant"), std::string::npos) << m;
+    EXPECT_NE(m.find("allow_unstable"), std::string::npos) << m;
+    EXPECT_NE(m.find("1.02"), std::string::npos) << m;
+  }
+  EXPECT_FALSE(fs::exists(out)) << "a refused run must write nothing";
+  // At the limit itself (C = 1) the scene runs: ShockBarCompactIsExact.
+}
+
+TEST(Cases, ShockBarAboveCourantOneDivergesWhenAllowed) {
+  // With allow_unstable = true the run goes ahead and diverges. Measured: the runaway-energy
+  // guard stops it at step 140 of 393 (total energy 2.0e9 J/m² against the bound 1e5); a run
+  // that goes to the end must instead show the divergence in its errors.
+  const auto scene =
+      tsph::load_scene(case_path("shock_bar"), {"time.courant=1.02", "allow_unstable=true"});
   const auto s = run_case(scene, "shock_bar_c1.02");
   if (s.at("status") == "failed") {
     EXPECT_LT(s.at("steps").get<long>(), 393) << "failed, yet ran to the end";
-    EXPECT_FALSE(s.at("message").get<std::string>().empty());
+    EXPECT_NE(s.at("message").get<std::string>().find("energy"), std::string::npos)
+        << s.at("message");
   } else {
     EXPECT_EQ(s.at("status"), "ok");
     EXPECT_GT(error(s, "stress_at_end_masked"), 1e6) << "C = 1.02 should diverge";
     EXPECT_GT(error(s, "stress_at_end"), 1e6);
   }
-  // The guard must not fire at C = 1: ShockBarCompactIsExact requires status "ok".
+}
+
+TEST(Cases, StableCourantLimits) {
+  // The measured limits of docs/stability/stability.md at tabulated κ, interpolated between.
+  EXPECT_DOUBLE_EQ(tsph::stable_courant(1, 1.2), 1.0);
+  EXPECT_DOUBLE_EQ(tsph::stable_courant(1, 2.4), 1.02);
+  EXPECT_NEAR(tsph::stable_courant(2, 2.2), 0.5 * (1.0 + 0.8313), 1e-12);
+  EXPECT_DOUBLE_EQ(tsph::stable_courant(2, 1.2), 0.9187);
+  EXPECT_EQ(tsph::stable_courant(2, 3.0), 0.0);
+  const auto s = tsph::load_scene(case_path("shock_bar"),
+                                  {"time.courant=1.0", "kernel.support_ratio=2.4"});
+  EXPECT_NO_THROW(tsph::check_courant(s, 1.02));
+  EXPECT_THROW(tsph::check_courant(s, 1.05), tsph::SceneError);
+  const auto wide = tsph::load_scene(case_path("shock_bar"), {"kernel.support_ratio=3.6"});
+  EXPECT_THROW(tsph::check_courant(wide, 0.1), tsph::SceneError);
+  const auto allowed = tsph::load_scene(case_path("shock_bar"),
+                                        {"kernel.support_ratio=3.6", "allow_unstable=true"});
+  EXPECT_NO_THROW(tsph::check_courant(allowed, 2.0));
 }
 
 TEST(Cases, VibratingBarCompact) {

@@ -195,6 +195,19 @@ void compare_with_reference(const Scene& base) {
         << names[f] << ": OpenMP (" << Kokkos::OpenMP::concurrency()
         << " threads) differs from Serial";
 #endif
+#ifdef KOKKOS_ENABLE_CUDA
+  // On a GPU (the cuda preset): the same reference bound. Not bit for bit with Serial: the device
+  // compiler contracts multiply-adds into FMAs where the host compiler may not.
+  tsph::Solver<Dim, double, Effects, Kokkos::Cuda> gpu(scene, init, scene.time.dt);
+  for (int n = 0; n < steps; ++n) gpu.step();
+  const auto dev = engine_fields(gpu);
+  for (std::size_t f = 0; f < ref.size(); ++f) {
+    double scale = 0;
+    for (double v : ref[f]) scale = std::max(scale, std::abs(v));
+    for (std::size_t i = 0; i < ref[f].size(); ++i)
+      ASSERT_NEAR(dev[f][i], ref[f][i], 1e-12 * scale) << names[f] << " of particle " << i << " (Cuda)";
+  }
+#endif
 }
 
 template <bool M, bool J>

@@ -97,7 +97,10 @@ class Runner:
         self.specs = {}
 
     def add(self, name, scene, sets=()):
-        self.specs[name] = dict(scene=scene, sets=list(sets), out=os.path.join(self.runs_dir, name))
+        # The paper's settings, whatever our measured stability limits say: the engine refuses a
+        # Courant number above them (docs/stability/stability.md) unless allow_unstable is set.
+        sets = ["allow_unstable=true"] + list(sets)
+        self.specs[name] = dict(scene=scene, sets=sets, out=os.path.join(self.runs_dir, name))
 
     def argv(self, name):
         s = self.specs[name]
@@ -507,14 +510,18 @@ def main():
                        tms=float(S(name)["extra"]["tip_mode_stress_final"]),
                        tmo=float(S(name)["extra"]["tip_mode_opening_final"]),
                        t_end=float(S(name)["simulated_time_s"]) / CRACK_TC,
-                       finite=bool(np.all(np.isfinite(kn))), steps=S(name)["steps"])
+                       finite=bool(np.all(np.isfinite(kn))), steps=S(name)["steps"],
+                       l2_j=err(name, "K_J_normalised"),
+                       mx_j=float(S(name)["extra"]["K_J_max_relative_error_percent"]),
+                       before_j=float(S(name)["extra"]["K_J_before_0.95tc_max_abs"]))
             tms_w = sf["tip_mode_stress"][w]
             row["tms_w"] = (float(tms_w[0]), float(tms_w[-1])) if len(tms_w) else (0, 0)
-            curves[name] = (tt, kn)
+            curves[name] = (tt, kn, sf["K_J_normalised"])
             for i in range(len(tt)):
                 series.append([name, model, dx, k, sf["t"][i], tt[i], kn[i], ex[i],
                                sf["fit_residual"][i], sf["opening_velocity"][i],
-                               sf["tip_mode_stress"][i], sf["tip_mode_opening"][i]])
+                               sf["tip_mode_stress"][i], sf["tip_mode_opening"][i],
+                               sf["K_J_normalised"][i]])
         dsif.append(row)
         ref = CRACK_REF.get((model, dx, k), float("nan"))
         row["ref"] = ref
@@ -522,7 +529,9 @@ def main():
               ["run", "model", "spacing_m", "kappa", "exact", "ours_L2_pct_1.5-3tc",
                "ours_max_rel_err_pct", "paper_L2_pct", "method_md_L2_pct", "K_before_0.95tc_max_abs",
                "tip_mode_stress_final", "tip_mode_opening_final", "tip_mode_stress_at_1.5tc",
-               "tip_mode_stress_at_3tc", "t_end_over_tc", "status", "command"],
+               "tip_mode_stress_at_3tc", "t_end_over_tc", "J_integral_L2_pct_1.5-3tc",
+               "J_integral_max_rel_err_pct", "J_integral_K_before_0.95tc_max_abs", "status",
+               "command"],
               [[r["name"], r["model"], r["dx"], r["k"], f"{r['mult']:g} x Freund",
                 r.get("l2", float("nan")), r.get("mx", float("nan")),
                 "not given (Fig. 11 only; method.md: 20-40 % at kappa 2.4, 0.1 m)"
@@ -530,11 +539,13 @@ def main():
                 r.get("before", float("nan")), r.get("tms", float("nan")),
                 r.get("tmo", float("nan")), r.get("tms_w", (float("nan"),) * 2)[0],
                 r.get("tms_w", (float("nan"),) * 2)[1], r.get("t_end", float("nan")),
+                r.get("l2_j", float("nan")), r.get("mx_j", float("nan")),
+                r.get("before_j", float("nan")),
                 S(r["name"]).get("status", "none"), R.command(r["name"])] for r in dsif])
     write_csv(os.path.join(out, "dsif_series.csv"),
               ["run", "model", "spacing_m", "kappa", "t_s", "t_over_tc", "K_normalised",
                "K_exact_normalised", "fit_residual", "opening_velocity", "tip_mode_stress",
-               "tip_mode_opening"], series)
+               "tip_mode_opening", "K_J_normalised"], series)
     for r in dsif:  # the study's own norm must agree with the engine's
         if r["ok"] and abs(r["l2_own"] - r["l2"]) > 0.01 * r["l2"] + 1e-9:
             print(f"paper: warning: {r['name']}: engine L2 {r['l2']:.4g} % vs study "
@@ -725,10 +736,12 @@ def make_figures(out, R, res, rd, ok, pr0, en, g, vib, curves, dsif, e_in):
         for r in dsif:
             if r["model"] != model or r["name"] not in curves:
                 continue
-            t_, k_ = curves[r["name"]]
+            t_, k_, kj_ = curves[r["name"]]
             a.plot(t_, k_, f"C{i}-", lw=1,
-                   label=f"Δ = {r['dx']:g} m, κ = {r['k']:g}: L2 {r['l2']:.2f} %, "
+                   label=f"Δ = {r['dx']:g} m, κ = {r['k']:g}: stress fit L2 {r['l2']:.2f} %, "
                          f"max {r['mx']:.1f} %")
+            a.plot(t_, kj_, f"C{i}:", lw=1,
+                   label=f"  J integral (dotted): L2 {r['l2_j']:.2f} %, max {r['mx_j']:.1f} %")
             i += 1
         a.set(xlabel="t / t_c", title=title, xlim=(0, 3.35))
         a.grid(alpha=0.3)
@@ -786,15 +799,19 @@ def write_markdown(out, R, S, t1, t2, t3, extras, dsif, C, wall, t_runs, args, e
           "2 × Freund. The tip mode is the relative odd–even amplitude (|Σ(−1)^j f_j| / Σ|f_j|) of "
           "σ_yy over the ligament particles ahead of the tip and of the face opening velocity "
           "(time series in `dsif_series.csv`).", "",
+          "The J integral (domain form over the virtual cells, q = 1 within 0.2 m of the tip, "
+          "linear to 0 at 0.6 m; engine/tsph/sif.hpp) is written beside the stress fit.", "",
           "| run | model | Δ (m) | κ | L2 | max | method.md | max \\|K\\| < 0.95 t_c | "
+          "J integral: L2 / max / max \\|K\\| < 0.95 t_c | "
           "tip mode σ (1.5 t_c → 3 t_c → end) | tip mode opening (end) |",
-          "|---|---|---|---|---|---|---|---|---|---|"]
+          "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in dsif:
         if not r["ok"]:
-            L.append(f"| {r['name']} | {r['model']} | {r['dx']} | {r['k']} | failed | | | | | |")
+            L.append(f"| {r['name']} | {r['model']} | {r['dx']} | {r['k']} | failed | | | | | | |")
             continue
         L.append(f"| {r['name']} | {r['model']} | {r['dx']} | {r['k']} | {r['l2']:.3g} | "
                  f"{r['mx']:.3g} | {f(r['ref'])} | {r['before']:.3g} | "
+                 f"{r['l2_j']:.3g} / {r['mx_j']:.3g} / {r['before_j']:.3g} | "
                  f"{r['tms_w'][0]:.3g} → {r['tms_w'][1]:.3g} → {r['tms']:.3g} | {r['tmo']:.3g} |")
     L += ["", "## Acceptance checks", "", "| | check | measured |", "|---|---|---|"]
     for name, passed, detail in C.items:

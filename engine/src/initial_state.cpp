@@ -3,6 +3,7 @@
 #include <cmath>
 #include <algorithm>
 #include <map>
+#include <random>
 
 namespace tsph {
 
@@ -30,10 +31,43 @@ std::vector<double> real_volumes(const Mesh& mesh, const std::vector<double>& me
   return vol;
 }
 
+// BEGIN tensile: the disk layout
+void disk_layout(const ParticleLayout& L, std::vector<double>& x, std::vector<double>& y) {
+  x.clear();
+  y.clear();
+  const int n = L.rings;
+  const double radius = 0.5 * L.size[0], dr = radius / n;
+  const double cx = L.origin[0] + radius, cy = L.origin[1] + radius;
+  std::mt19937_64 rng(L.seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto add = [&](double px, double py, bool jitter) {
+    const double ox = u(rng), oy = u(rng);  // drawn for every particle: the stream is fixed
+    if (jitter && L.jitter > 0) {
+      px += L.jitter * dr * ox;
+      py += L.jitter * dr * oy;
+    }
+    x.push_back(px);
+    y.push_back(py);
+  };
+  add(cx, cy, true);
+  for (int k = 1; k <= n; ++k) {
+    const int m = int(std::lround(2 * M_PI * k));
+    for (int j = 0; j < m; ++j) {
+      const double a = 2 * M_PI * j / m;
+      // The outer ring stays on the circle r = R (the body's edge).
+      add(cx + k * dr * std::cos(a), cy + k * dr * std::sin(a), k < n);
+    }
+  }
+}
+// END tensile
+
 InitialState build_initial_state(const Scene& scene) {
   InitialState s;
   s.dim = scene.dim();
-  generate_layout(scene.particles, s.x, s.y);
+  if (scene.particles.shape == ParticleShape::Disk)
+    disk_layout(scene.particles, s.x, s.y);
+  else
+    generate_layout(scene.particles, s.x, s.y);
   const std::size_t n0 = s.x.size();
   s.face.assign(n0, 0);
   s.crack_of.assign(n0, -1);
@@ -88,7 +122,8 @@ InitialState build_initial_state(const Scene& scene) {
   }
   const std::size_t n = s.x.size();
   s.min_spacing = scene.min_spacing();
-  if (scene.particles.jitter > 0 || scene.particles.grading != 0) {
+  if (scene.particles.jitter > 0 || scene.particles.grading != 0 ||
+      scene.particles.shape == ParticleShape::Disk) {  // tensile: rings are not a lattice
     for (const auto& cell : s.mesh.cells)
       for (int q = 0; q <= s.dim - 1 + (s.dim == 2); ++q) {
         const int a = cell[q], b = cell[(q + 1) % (s.dim + 1)];
@@ -144,6 +179,7 @@ InitialState build_initial_state(const Scene& scene) {
     if (it == index_of.end()) {
       BoundaryCombination bc;
       bc.groups = groups;
+      std::array<int, COMPONENTS> owner{};  // the group that prescribed each component first
       for (int g : groups) {
         const auto& grp = groups_all[g];
         for (const auto& [comp, f] : grp.prescribed) {
@@ -152,12 +188,14 @@ InitialState build_initial_state(const Scene& scene) {
             if (!(bc.f[k] == f))
               throw SceneError(scene.file, 0, "boundary." + grp.name,
                                std::string("prescribes ") + component_key(comp) +
-                                   " differently from another group at the particle (" +
+                                   " differently from group \"" + groups_all[owner[k]].name +
+                                   "\" at the particle (" +
                                    std::to_string(s.x[i]) + ", " + std::to_string(s.y[i]) + ")");
             continue;
           }
           bc.mask |= 1 << k;
           bc.f[k] = f;
+          owner[k] = g;
         }
         if (grp.traction) {
           const int axis = std::abs(grp.normal[0]) > 0.5 ? 0 : 1;

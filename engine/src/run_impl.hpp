@@ -12,6 +12,7 @@
 
 #include "tsph/analytic.hpp"
 #include "tsph/backend.hpp"
+#include "tsph/stability.hpp"
 #include "tsph/initial_state.hpp"
 #include "tsph/output.hpp"
 #include "tsph/run.hpp"
@@ -66,6 +67,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
 
   const InitialState init = build_initial_state(scene);
   const double dt = scene_dt(scene, init.min_spacing);
+  check_courant(scene, scene.material.wave_speed() * dt / init.min_spacing);
   const double ratio = scene.time.end / dt;
   const long steps = std::abs(ratio - std::round(ratio)) < 1e-9 * ratio ? long(std::round(ratio))
                                                                         : long(std::ceil(ratio));
@@ -112,7 +114,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   Kokkos::View<int*, typename S::Mem> sif_view;
   Series sif_series{"sif",
                     {"t", "t_over_tc", "K", "K_normalised", "fit_residual", "opening_velocity",
-                     "tip_mode_stress", "tip_mode_opening"},
+                     "tip_mode_stress", "tip_mode_opening", "K_J", "K_J_normalised"},
                     {}};
   if (scene.sif.enabled) {
     if constexpr (Dim == 2) {
@@ -131,7 +133,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     const SifSample x = sif->evaluate(rows, int(g.extent(1)));
     std::vector<double> row{solver.time(), solver.time() / sif->t_c(), x.k, x.k_normalised,
                             x.fit_residual, x.opening_velocity, x.tip_mode_stress,
-                            x.tip_mode_opening};
+                            x.tip_mode_opening, x.k_j, x.k_j_normalised};
     sif_series.add(std::move(row));
   };
 
@@ -393,26 +395,32 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
 
   if (sum.status == "ok" && sif && ref.kind == AnalyticReference::Kind::Freund) {
     // Normalised K against multiplier × Freund on the t/t_c window (method.md §9).
-    std::vector<double> num, ex;
-    double max_rel = 0, before = 0;
-    for (const auto& row : sif_series.rows) {
-      const double tc = row[1], kn = row[3];
-      if (tc < 0.95) before = std::max(before, std::abs(kn));
-      if (tc < ref.window_tc[0] || tc > ref.window_tc[1]) continue;
-      const double k_ex = ref.multiplier * freund_normalised(tc, scene.material.poisson_ratio);
-      num.push_back(kn);
-      ex.push_back(k_ex);
-      max_rel = std::max(max_rel, std::abs(kn - k_ex) / std::abs(k_ex));
+    // Both extractions: the stress fit (column 3) and the J integral (column 9).
+    for (const auto& [column, name] : {std::pair<int, std::string>{3, "K_normalised"},
+                                       std::pair<int, std::string>{9, "K_J_normalised"}}) {
+      std::vector<double> num, ex;
+      double max_rel = 0, before = 0;
+      for (const auto& row : sif_series.rows) {
+        const double tc = row[1], kn = row[std::size_t(column)];
+        if (tc < 0.95) before = std::max(before, std::abs(kn));
+        if (tc < ref.window_tc[0] || tc > ref.window_tc[1]) continue;
+        const double k_ex = ref.multiplier * freund_normalised(tc, scene.material.poisson_ratio);
+        num.push_back(kn);
+        ex.push_back(k_ex);
+        max_rel = std::max(max_rel, std::abs(kn - k_ex) / std::abs(k_ex));
+      }
+      const std::string tag = column == 3 ? "K" : "K_J";
+      sum.errors.emplace_back(name, relative_l2_percent(num, ex));
+      sum.extra.emplace_back(tag + "_max_relative_error_percent", 100 * max_rel);
+      sum.extra.emplace_back(tag + "_before_0.95tc_max_abs", before);
     }
-    sum.errors.emplace_back("K_normalised", relative_l2_percent(num, ex));
-    sum.extra.emplace_back("K_max_relative_error_percent", 100 * max_rel);
-    sum.extra.emplace_back("K_before_0.95tc_max_abs", before);
   }
   if (sif && !sif_series.rows.empty()) {
     const auto& last = sif_series.rows.back();
     sum.extra.emplace_back("tip_mode_stress_final", last[6]);
     sum.extra.emplace_back("tip_mode_opening_final", last[7]);
     sum.extra.emplace_back("sif_fit_points", double(sif->fit_points()));
+    sum.extra.emplace_back("j_integral_cells", double(sif->j_cells()));
   }
 
   if (opt.write_files) {

@@ -13,6 +13,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <set>
@@ -29,6 +30,7 @@ constexpr double INF = std::numeric_limits<double>::infinity();
 constexpr double MAX_PARTICLES = 5e7;
 constexpr double MIN_SUPPORT_RATIO = 1.05;
 constexpr double MAX_JITTER = 0.45;
+constexpr std::int64_t MAX_DISK_RINGS = 4000;  // tensile: about 5e7 particles
 
 std::string fmt(double x) {
   char buf[32];
@@ -42,8 +44,41 @@ std::string type_name(const toml::node& n) {
   return s.str();
 }
 
+// BEGIN hostile: what a message may echo of the user's text
+constexpr std::size_t MAX_ECHO = 80;  // characters of a user string quoted in a message
+// A run of more steps is no run anyone can wait for (1e9 steps of the 101-particle shock bar
+// would take hours), and the step count must stay far inside a `long`.
+constexpr double MAX_STEPS = 1e9;
+// Particle spacing relative to the largest coordinate: below this, positions lose the spacing to
+// double rounding (1e-12 is about 4500 ulps), and particles coincide for the triangulation.
+constexpr double MIN_RELATIVE_SPACING = 1e-12;
+// toml++ 3.3 walks the table tree recursively after parsing (parser::update_region_ends), so a
+// key of some 10^4 dotted parts overflows the stack: `a.a.(...).a = 1` with 5e4 parts crashed
+// tsph-engine (SIGSEGV), 2e4 did not. Scene keys have at most 4 parts.
+constexpr int MAX_KEY_PARTS = 16;
+constexpr std::size_t MAX_SCENE_BYTES = std::size_t(16) << 20;  // a scene file is a few kB
+
+/// `s` as it may appear in a message: control bytes as \xNN, cut after MAX_ECHO bytes (at a
+/// UTF-8 character boundary), so a 10 MB string or terminal escape codes in a scene do not end
+/// up on stderr.
+std::string printable(std::string_view s) {
+  static const char* const HEX = "0123456789abcdef";
+  std::string out;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const auto b = static_cast<unsigned char>(s[i]);
+    if (out.size() >= MAX_ECHO && (b & 0xc0) != 0x80)
+      return out + "...(" + std::to_string(s.size()) + " bytes)";
+    if (b < 0x20 || b == 0x7f)
+      out += std::string("\\x") + HEX[b >> 4] + HEX[b & 15];
+    else
+      out += s[i];
+  }
+  return out;
+}
+// END hostile
+
 std::string quoted(std::string_view s) {
-  return "\"" + std::string(s) + "\"";
+  return "\"" + printable(s) + "\"";
 }
 
 std::string join(const std::vector<std::string>& words) {
@@ -136,7 +171,7 @@ class TableReader {
       : c_(c), t_(t), path_(std::move(path)), keys_(std::move(keys)) {
     for (auto&& [k, v] : t_) {
       if (std::find(keys_.begin(), keys_.end(), k.str()) == keys_.end())
-        c_.fail(&v, key(k.str()),
+        c_.fail(&v, key(printable(k.str())),
                 "unknown key; " +
                     (path_.empty() ? std::string("the top level") : "'" + path_ + "'") + " takes " +
                     join(keys_));
@@ -358,23 +393,64 @@ Material parse_material(const TableReader& root) {
 ParticleLayout parse_particles(const TableReader& root, const Material& material) {
   const Context& c = root.context();
   const TableReader r(c, root.subtable("particles"), "particles",
-                      {"shape", "origin_m", "size_m", "count", "jitter", "seed", "grading"});
+                      {"shape", "origin_m", "size_m", "count", "jitter", "seed", "grading",
+                       "centre_m", "radius_m", "rings"});
   ParticleLayout p;
   const std::string shape = r.string("shape");
   if (shape == "line")
     p.shape = ParticleShape::Line;
   else if (shape == "rectangle")
     p.shape = ParticleShape::Rectangle;
+  else if (shape == "disk")
+    p.shape = ParticleShape::Disk;
   else
-    r.fail("shape", "must be \"line\" or \"rectangle\", got " + quoted(shape));
+    r.fail("shape", "must be \"line\", \"rectangle\" or \"disk\", got " + quoted(shape));
   if ((material.model == MaterialModel::Bar1D) != (p.shape == ParticleShape::Line))
     r.fail("shape",
-           "must be \"line\" for material.model = \"bar\" and \"rectangle\" for "
+           "must be \"line\" for material.model = \"bar\" and \"rectangle\" or \"disk\" for "
            "\"plane-stress\" and \"plane-strain\", got " +
                quoted(shape));
+  // BEGIN tensile: the disk layout (concentric rings, scene.hpp)
+  for (const char* k : {"centre_m", "radius_m", "rings"})
+    if (p.shape != ParticleShape::Disk && r.has(k))
+      r.fail(k, "is a key of shape = \"disk\" only");
+  if (p.shape == ParticleShape::Disk) {
+    for (const char* k : {"origin_m", "size_m", "count", "grading"})
+      if (r.has(k))
+        r.fail(k, "is not used by shape = \"disk\" (it takes centre_m, radius_m and rings)");
+    std::array<double, 2> centre{0, 0};
+    if (r.has("centre_m")) {
+      const auto o = r.numbers("centre_m", 2, " (x and y of the centre)");
+      centre = {o[0], o[1]};
+    }
+    const double radius = r.number("radius_m");
+    if (!(radius > 0)) r.fail("radius_m", "must be > 0, got " + fmt(radius));
+    const std::int64_t rings = r.integer("rings", 0);
+    if (!r.has("rings")) r.fail("rings", "missing; this key is required");
+    if (rings < 1 || rings > MAX_DISK_RINGS)
+      r.fail("rings", "must be in [1, " + std::to_string(MAX_DISK_RINGS) +
+                          "] rings around the centre particle, got " + std::to_string(rings));
+    // The bounding square with the ring spacing R/rings on both axes, so spacing() and
+    // Scene::min_spacing() need no special case.
+    p.origin = {centre[0] - radius, centre[1] - radius};
+    p.size = {2 * radius, 2 * radius};
+    p.count = {int(2 * rings + 1), int(2 * rings + 1)};
+    p.rings = int(rings);
+  }
+  // END tensile
   const int dim = p.dim();
   const std::string why = per_axis(dim);
 
+  if (p.shape == ParticleShape::Disk) {
+    p.jitter = r.number("jitter", 0.0);
+    if (!(p.jitter >= 0 && p.jitter < MAX_JITTER))
+      r.fail("jitter", "must be in [0, 0.45) (a fraction of the spacing), got " + fmt(p.jitter));
+    const std::int64_t seed = r.integer("seed", 1);
+    if (seed < 0 || seed > std::int64_t(std::numeric_limits<unsigned>::max()))
+      r.fail("seed", "must be in [0, 4294967295], got " + std::to_string(seed));
+    p.seed = unsigned(seed);
+    return p;
+  }
   p.origin = {0, 0};
   if (r.has("origin_m")) {
     const auto o = r.numbers("origin_m", dim, why);
@@ -671,8 +747,10 @@ SifOptions parse_sif(const TableReader& root, int dim) {
   }
   if (!(o.window[0] >= 0 && o.window[1] > o.window[0]))
     r.fail("window_m", "must be [r0, r1] with 0 <= r0 < r1");
-  o.every = int(r.integer("every", 1));
-  if (o.every < 1) r.fail("every", "must be >= 1, got " + std::to_string(o.every));
+  const std::int64_t every = r.integer("every", 1);
+  if (every < 1 || every > std::numeric_limits<int>::max())
+    r.fail("every", "must be a number of steps >= 1, got " + std::to_string(every));
+  o.every = int(every);
   o.sigma0 = r.number("sigma0_Pa");
   if (!(o.sigma0 != 0)) r.fail("sigma0_Pa", "must not be 0");
   o.height = r.number("height_m");
@@ -723,6 +801,63 @@ AnalyticReference parse_reference(const TableReader& root, const std::vector<Pro
   return ref;
 }
 
+// BEGIN hostile: derived quantities the run divides by or loops over
+/// What the layout, the triangulation and the time loop need of the numbers parsed so far: a
+/// finite wave speed, finite coordinates, a spacing double precision resolves, and a bounded step
+/// count. Values that pass every per-key check can still fail these (E = 1e300 with
+/// ρ = 1e-300; origin_m = [1e20] with size_m = [1]; dt_s = 1e-300), and then reached the run as an
+/// infinite Courant number, coincident particles or an out-of-range step count.
+std::string rough(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", x);
+  return buf;
+}
+
+void check_derived(const TableReader& root, const Scene& s) {
+  const Context& c = root.context();
+  const toml::table& mt = root.subtable("material");
+  const toml::table& pt = root.subtable("particles");
+  const toml::table& tt = root.subtable("time");
+  auto at = [](const toml::table& t, const char* k) {
+    const toml::node* n = t.get(k);
+    return n ? n : &t;
+  };
+  const double wave = s.material.wave_speed(), shear = s.material.shear_speed();
+  if (!(std::isfinite(wave) && wave > 0 && std::isfinite(shear)))
+    c.fail(at(mt, "youngs_modulus_Pa"), "material.youngs_modulus_Pa",
+           "with density_kg_m3 = " + fmt(s.material.density) + " gives a wave speed of " +
+               fmt(wave) + " m/s; E/rho must be a finite, positive number in double precision");
+
+  const ParticleLayout& p = s.particles;
+  // The smallest spacing the layout can produce: grading compresses it by up to 1 - |g|, and
+  // two neighbours jittered towards each other close it by up to 2 × jitter.
+  const double shrink = (1 - std::abs(p.grading)) * (1 - 2 * p.jitter);
+  const char* size_key = pt.get("size_m") ? "size_m" : "radius_m";
+  double smallest = INF;
+  for (int a = 0; a < s.dim(); ++a) {
+    const double lo = p.origin[a], hi = p.origin[a] + p.size[a];
+    if (!std::isfinite(hi))
+      c.fail(at(pt, size_key), std::string("particles.") + size_key,
+             "puts the far edge of the body at " + fmt(hi) + " m, not a finite coordinate");
+    const double h = p.spacing(a) * (a == 0 ? shrink : 1 - 2 * p.jitter);
+    const double scale = std::max(std::abs(lo), std::abs(hi));
+    if (!(h >= std::numeric_limits<double>::min() && h > MIN_RELATIVE_SPACING * scale))
+      c.fail(at(pt, size_key), std::string("particles.") + size_key,
+             "gives a particle spacing of " + fmt(h) + " m (after grading and jitter), which "
+             "double precision cannot resolve next to coordinates of " + fmt(scale) +
+                 " m (the spacing must exceed 1e-12 of the largest |coordinate|)");
+    smallest = std::min(smallest, h);
+  }
+
+  const double dt = s.time.dt > 0 ? s.time.dt : s.time.courant * smallest / wave;
+  const double steps = s.time.end / dt;
+  if (!(steps <= MAX_STEPS))
+    c.fail(at(tt, "end_s"), "time.end_s",
+           "needs about " + rough(steps) + " time steps of " + fmt(dt) +
+               " s, more than the 1e9 a run may take; shorten end_s or enlarge the time step");
+}
+// END hostile
+
 Scene parse_document(const toml::table& doc, const std::string& name) {
   const Context c(name);
   const TableReader root(
@@ -745,6 +880,7 @@ Scene parse_document(const toml::table& doc, const std::string& name) {
   s.particles = parse_particles(root, s.material);
   s.kernel = parse_kernel(root);
   s.time = parse_time(root);
+  check_derived(root, s);
   s.initial = parse_initial(root, s.dim());
   s.boundaries = parse_boundaries(root, s.dim());
   s.probes = parse_probes(root, s.dim());
@@ -789,6 +925,9 @@ std::string apply_override(toml::table& doc, const std::string& text) {
     if (dot == std::string::npos) break;
     begin = dot + 1;
   }
+  if (path.size() > std::size_t(MAX_KEY_PARTS))
+    throw bad("has " + std::to_string(path.size()) + " dotted parts; scene keys have at most " +
+              std::to_string(MAX_KEY_PARTS));
 
   const std::string value = text.substr(eq + 1);
   if (trim(value).empty()) throw bad("missing value after '='");
@@ -836,10 +975,76 @@ Scene parse_with_overrides(toml::table doc, const std::string& name,
   return parse_document(doc, name);
 }
 
+// BEGIN hostile: input toml++ must not see
+/// Refuses text with a chain of more than MAX_KEY_PARTS dotted key parts (`a.b.c` is a chain of
+/// 3), before toml++ parses it (see MAX_KEY_PARTS). A light scan: strings and comments are
+/// skipped, and a chain is bare-key runs or quoted strings joined by dots, with blanks allowed
+/// around the dots; a float such as 1.5 counts as a chain of 2, which is harmless.
+void check_key_parts(std::string_view text, const std::string& name) {
+  int line = 1, parts = 0;
+  bool after_dot = false;  // the chain continues if a part follows
+  auto is_bare = [](char ch) {
+    return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-';
+  };
+  auto part = [&] {
+    parts = after_dot ? parts + 1 : 1;
+    after_dot = false;
+    if (parts > MAX_KEY_PARTS)
+      throw SceneError(name, line, "",
+                       "a key with more than " + std::to_string(MAX_KEY_PARTS) +
+                           " dotted parts; scene keys have at most 4 (e.g. boundary.velocity_x.step)");
+  };
+  // Skips a string opened at text[i] by `quote`; returns the index after its closing quote.
+  auto skip_string = [&](std::size_t i, char quote) {
+    const bool multi = text.compare(i, 3, std::string(3, quote)) == 0;
+    std::size_t j = i + (multi ? 3 : 1);
+    for (; j < text.size(); ++j) {
+      if (text[j] == '\n') {
+        if (!multi) return j;  // unterminated: toml++ reports it
+        ++line;
+      } else if (text[j] == '\\' && quote == '"') {
+        if (j + 1 < text.size() && text[j + 1] == '\n') ++line;
+        ++j;
+      } else if (text[j] == quote && !multi) {
+        return j + 1;
+      } else if (multi && text.compare(j, 3, std::string(3, quote)) == 0) {
+        // Up to two more quotes right before the closing three belong to the string.
+        for (int extra = 0; extra < 2 && j + 3 < text.size() && text[j + 3] == quote; ++extra) ++j;
+        return j + 3;
+      }
+    }
+    return j;
+  };
+  for (std::size_t i = 0; i < text.size();) {
+    const char ch = text[i];
+    if (ch == '"' || ch == '\'') {
+      i = skip_string(i, ch);
+      part();
+    } else if (is_bare(ch)) {
+      while (i < text.size() && is_bare(text[i])) ++i;
+      part();
+    } else if (ch == ' ' || ch == '\t') {
+      ++i;
+    } else if (ch == '.' && parts > 0 && !after_dot) {
+      after_dot = true;
+      ++i;
+    } else {
+      if (ch == '#')
+        while (i < text.size() && text[i] != '\n') ++i;
+      if (i < text.size() && text[i] == '\n') ++line;
+      parts = 0;
+      after_dot = false;
+      ++i;
+    }
+  }
+}
+// END hostile
+
 }  // namespace
 
 Scene parse_scene(const std::string& toml_text, const std::string& name,
                   const std::vector<std::string>& overrides) {
+  check_key_parts(toml_text, name);
   toml::table doc;
   try {
     doc = toml::parse(toml_text, std::string_view(name));
@@ -853,9 +1058,16 @@ Scene parse_scene(const std::string& toml_text, const std::string& name,
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw SceneError(path, 0, "", "cannot open the scene file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_scene(text.str(), path, overrides);
+  // Read at most MAX_SCENE_BYTES + 1: `run /dev/zero` must fail, not fill the memory.
+  std::string text(MAX_SCENE_BYTES + 1, '\0');
+  in.read(text.data(), std::streamsize(text.size()));
+  if (in.bad()) throw SceneError(path, 0, "", "cannot read the scene file (is it a directory?)");
+  text.resize(std::size_t(in.gcount()));
+  if (text.size() > MAX_SCENE_BYTES)
+    throw SceneError(path, 0, "",
+                     "longer than the " + std::to_string(MAX_SCENE_BYTES >> 20) +
+                         " MiB a scene file may have");
+  return parse_scene(text, path, overrides);
 }
 
 }  // namespace tsph

@@ -55,6 +55,43 @@ SifSampler::SifSampler(const Scene& scene, const InitialState& init) {
     }
     if (f.upper >= 0) faces_.push_back(f);
   }
+  // The J-integral domain: every cell with a vertex where q > 0.
+  ahead_x_ = ax;
+  ahead_y_ = ay;
+  density_ = scene.material.density;
+  const double E = scene.material.youngs_modulus, nu = scene.material.poisson_ratio;
+  e_prime_ = scene.material.model == MaterialModel::PlaneStrain ? E / (1 - nu * nu) : E;
+  bool two_sided = false;
+  for (const Face& f : faces_) two_sided = two_sided || f.lower >= 0;
+  j_factor_ = two_sided ? 1.0 : 2.0;
+  const double r1 = o.window[0], r2 = o.window[1];
+  auto weight = [&](int i) {
+    const double r = std::hypot(init.x[i] - o.tip[0], init.y[i] - o.tip[1]);
+    return r <= r1 ? 1.0 : r >= r2 ? 0.0 : (r2 - r) / (r2 - r1);
+  };
+  std::map<int, std::size_t> slot;
+  for (std::size_t k = 0; k < particles_.size(); ++k) slot.emplace(particles_[k], k);
+  if (init.mesh.dim == 2)
+    for (const auto& c : init.mesh.cells) {
+      const double q[3] = {weight(c[0]), weight(c[1]), weight(c[2])};
+      if (q[0] == 0 && q[1] == 0 && q[2] == 0) continue;
+      Cell cell;
+      const double x[3] = {init.x[c[0]], init.x[c[1]], init.x[c[2]]};
+      const double y[3] = {init.y[c[0]], init.y[c[1]], init.y[c[2]]};
+      const double twice = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
+      if (!(std::abs(twice) > 0)) continue;
+      cell.area = 0.5 * std::abs(twice);
+      for (int a = 0; a < 3; ++a) {
+        const int b = (a + 1) % 3, d = (a + 2) % 3;
+        cell.gx[a] = (y[b] - y[d]) / twice;
+        cell.gy[a] = (x[d] - x[b]) / twice;
+        cell.q[a] = q[a];
+        auto it = slot.find(c[a]);
+        if (it == slot.end()) it = slot.emplace(c[a], add(c[a])).first;
+        cell.v[a] = int(it->second);
+      }
+      cells_.push_back(cell);
+    }
   if (fit_.size() < 2)
     throw SceneError(scene.file, 0, "sif.window_m",
                      "holds " + std::to_string(fit_.size()) +
@@ -109,6 +146,53 @@ SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride) cons
   s.tip_mode_stress = odd_even(st);
   s.tip_mode_opening = odd_even(op);
   s.opening_velocity = op.empty() ? 0.0 : op.front();
+
+  // Dynamic J integral, domain form (see the header). Fields per vertex: v (0, 1),
+  // σ xx, yy, xy (2, 3, 4), u (5, 6).
+  const double ex = ahead_x_, ey = ahead_y_;
+  double J = 0;
+  for (const Cell& c : cells_) {
+    double du[2][2] = {}, dv[2][2] = {}, ds[3][2] = {}, dq[2] = {};
+    double vc[2] = {}, sc[3] = {}, qc = 0;
+    for (int a = 0; a < 3; ++a) {
+      const std::size_t k = std::size_t(c.v[a]);
+      const double g[2] = {c.gx[a], c.gy[a]};
+      for (int j = 0; j < 2; ++j) {
+        for (int i = 0; i < 2; ++i) {
+          du[i][j] += value(k, 5 + i) * g[j];
+          dv[i][j] += value(k, i) * g[j];
+        }
+        for (int m = 0; m < 3; ++m) ds[m][j] += value(k, 2 + m) * g[j];
+        dq[j] += c.q[a] * g[j];
+      }
+      for (int i = 0; i < 2; ++i) vc[i] += value(k, i) / 3;
+      for (int m = 0; m < 3; ++m) sc[m] += value(k, 2 + m) / 3;
+      qc += c.q[a] / 3;
+    }
+    const double sig[2][2] = {{sc[0], sc[2]}, {sc[2], sc[1]}};
+    const double div[2] = {ds[0][0] + ds[2][1], ds[2][0] + ds[1][1]};  // ρ ü = ∇·σ
+    double u1[2], v1[2];  // derivatives along the crack axis
+    for (int i = 0; i < 2; ++i) {
+      u1[i] = du[i][0] * ex + du[i][1] * ey;
+      v1[i] = dv[i][0] * ex + dv[i][1] * ey;
+    }
+    const double eps_xy = 0.5 * (du[0][1] + du[1][0]);
+    const double W = 0.5 * (sig[0][0] * du[0][0] + sig[1][1] * du[1][1] + 2 * sig[0][1] * eps_xy);
+    const double T = 0.5 * density_ * (vc[0] * vc[0] + vc[1] * vc[1]);
+    const double e[2] = {ex, ey};
+    double flux = 0;
+    for (int j = 0; j < 2; ++j) {
+      double t = -(W + T) * e[j];
+      for (int i = 0; i < 2; ++i) t += sig[i][j] * u1[i];
+      flux += t * dq[j];
+    }
+    double body = 0;
+    for (int i = 0; i < 2; ++i) body += div[i] * u1[i] - density_ * vc[i] * v1[i];
+    J += c.area * (flux + body * qc);
+  }
+  J *= j_factor_;
+  s.k_j = (J < 0 ? -1.0 : 1.0) * std::sqrt(std::abs(J) * e_prime_);
+  s.k_j_normalised = s.k_j / scale_;
   return s;
 }
 

@@ -157,7 +157,7 @@ class CellList {
     return Visitor{sources_, start_, sorted_, lo_, nc_, Scalar(1) / cell_, radius_ * radius_};
   }
 
- private:
+  // Public only because nvcc's device lambdas may not sit in private member functions.
   void compute_grid(const ExecSpace& exec, std::size_t n) {
     for (int d = 0; d < Dim; ++d) {
       lo_[d] = 0;

@@ -46,6 +46,10 @@ std::vector<double> cell_measures(const Mesh& mesh, const std::vector<double>& x
 std::vector<double> real_volumes(const Mesh& mesh, const std::vector<double>& measures,
                                  std::size_t n_real);
 
+/// The real particles of a shape = "disk" layout (scene.hpp): a centre particle and rings
+/// k = 1..n at radius kR/n with round(2πk) particles each; all but the outer ring jittered.
+void disk_layout(const ParticleLayout& layout, std::vector<double>& x, std::vector<double>& y);
+
 /// Builds the initial state; throws SceneError for an empty group or conflicting prescriptions.
 InitialState build_initial_state(const Scene& scene);
 

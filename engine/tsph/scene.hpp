@@ -16,7 +16,7 @@
 //   density_kg_m3 = 2000                      ρ > 0
 //
 //   [particles]
-//   shape = "line" | "rectangle"              line: 1D; rectangle: 2D
+//   shape = "line" | "rectangle" | "disk"     line: 1D; rectangle, disk: 2D
 //   origin_m = [0.0] | [x0, y0]               [zeros]
 //   size_m = [L] | [Lx, Ly]                   > 0
 //   count = [n] | [nx, ny]                    ≥ 2 each, total ≤ 5e7
@@ -25,6 +25,13 @@
 //   seed = 1                                  [1] of the jitter
 //   grading = 0.0                             [0] graded spacing along x:
 //                                             x = x0 + L[ξ + (g/2π) sin 2πξ], |g| < 1
+//   disk (instead of origin_m, size_m, count, grading; jitter and seed as above, the outer ring
+//   is not jittered): concentric rings, a centre particle and ring k = 1..n at radius k R/n
+//   with round(2πk) equally spaced particles (spacing ≈ R/n along and across the rings); the
+//   convex polygon of the outer ring is the body, so its Delaunay cells all lie inside r ≤ R.
+//   centre_m = [cx, cy]                       [[0, 0]]
+//   radius_m = 1.0                            R > 0
+//   rings = 10                                n in [1, 4000]; Δx = R/n
 //
 //   [kernel]
 //   support_ratio = 1.2                       κ = R/Δx (R = 2h), method.md §2; ≥ 1.05
@@ -115,7 +122,7 @@ struct Material {
   double shear_speed() const;
 };
 
-enum class ParticleShape { Line, Rectangle };
+enum class ParticleShape { Line, Rectangle, Disk };
 
 struct ParticleLayout {
   ParticleShape shape = ParticleShape::Line;
@@ -125,6 +132,8 @@ struct ParticleLayout {
   double jitter = 0;                   // fraction of the spacing
   unsigned seed = 1;
   double grading = 0;
+  int rings = 0;  // disk: rings around the centre; origin/size/count hold its bounding square
+                  // with count = 2 rings + 1, so spacing() is R/rings on both axes
   int dim() const { return shape == ParticleShape::Line ? 1 : 2; }
   /// Initial spacing along each axis (before grading and jitter).
   double spacing(int axis) const { return size[axis] / (count[axis] - 1); }

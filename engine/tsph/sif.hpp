@@ -6,6 +6,15 @@
 // Tip mode: the odd–even component of σ_nn over the first four ligament particles ahead of the
 // tip, and of the face opening velocity over the first four face positions behind it, each
 // relative to the mean magnitude there.
+// Domain integral (beyond the paper): the dynamic J integral of a stationary crack in its domain
+// form (Moran & Shih 1987) over the virtual cells (the triangles of the real particles, which
+// never cross a crack), with the weight q = 1 within window[0] of the tip, falling linearly to 0
+// at window[1]:
+//   J = ∫_A { [σ_ij u_i,1 − (W + T) δ_1j] q,j + (ρ ü_i u_i,1 − ρ u̇_i u̇_i,1) q } dA,
+// axis 1 = `ahead`, W = ½ σ_ij ε_ij, T = ½ ρ u̇·u̇, ρ ü = ∇·σ. Per triangle the displacement,
+// velocity, stress and q are the linear interpolants of the vertex values (constant gradients,
+// centroid values). A half model (crack faces one-sided) integrates one half: J = 2 J_half.
+// K_J = sign(J) √(|J| E'), E' = E/(1 − ν²) in plane strain, E in plane stress (mode I).
 #include <cstddef>
 #include <utility>
 #include <vector>
@@ -22,6 +31,8 @@ struct SifSample {
   double opening_velocity = 0;  // at the face position nearest to the tip (m/s)
   double tip_mode_stress = 0;   // odd–even amplitude / mean |σ_nn|, ligament ahead of the tip
   double tip_mode_opening = 0;  // odd–even amplitude / mean |opening velocity|, faces behind
+  double k_j = 0;               // K from the domain J integral (Pa√m)
+  double k_j_normalised = 0;    // K_J/(σ0√H)
 };
 
 class SifSampler {
@@ -35,6 +46,7 @@ class SifSampler {
 
   double t_c() const { return t_c_; }
   std::size_t fit_points() const { return fit_.size(); }
+  std::size_t j_cells() const { return cells_.size(); }
 
  private:
   struct Face {
@@ -44,6 +56,14 @@ class SifSampler {
   std::vector<std::pair<std::size_t, double>> fit_;  // (position in particles_, r)
   std::vector<std::size_t> ahead_;
   std::vector<Face> faces_;
+  struct Cell {
+    int v[3];            // positions in particles_
+    double area;         // initial area
+    double gx[3], gy[3];  // shape-function gradients of the vertices
+    double q[3];         // domain weight at the vertices
+  };
+  std::vector<Cell> cells_;
+  double ahead_x_ = 1, ahead_y_ = 0, density_ = 0, e_prime_ = 0, j_factor_ = 1;
   int normal_stress_ = 1, normal_axis_ = 1;
   double body_side_ = 1;  // one-sided faces: +1 when the body lies on the +n side
   double scale_ = 1, t_c_ = 1;

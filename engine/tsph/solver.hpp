@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "tsph/capture.hpp"
 #include "tsph/checkpoint.hpp"
 #include "tsph/corrected_operators.hpp"
 #include "tsph/elasticity.hpp"
@@ -201,7 +202,8 @@ class Solver {
   /// row k of the result = velocity (Dim), stress (Voigt), displacement (Dim) of particle idx(k).
   static constexpr int GATHERED = 2 * Dim + NS;
   Kokkos::View<double**, Kokkos::HostSpace> gather(const Kokkos::View<int*, Mem>& idx) const {
-    Kokkos::View<double**, Mem> out("tsph::gather", idx.extent(0), GATHERED);
+    // LayoutRight on every device, so the host copy has the host's layout (CUDA defaults to Left).
+    Kokkos::View<double**, Kokkos::LayoutRight, Mem> out("tsph::gather", idx.extent(0), GATHERED);
     const auto v = real_.velocities();
     const auto s = real_.stresses();
     const auto u = disp_;
@@ -250,6 +252,7 @@ class Solver {
     Kokkos::parallel_reduce(
         "tsph::diagnostics::max_strain", Kokkos::RangePolicy<ExecSpace>(exec_, 0, real_.size()),
         KOKKOS_LAMBDA(const int i, double& m) {
+          captures(law, s);
           Scalar e[NS];
           if constexpr (Dim == 1) {
             e[0] = law.s11 * s[0](i);
@@ -485,6 +488,7 @@ class Solver {
     Kokkos::parallel_reduce(
         "tsph::geometry::virtual", Kokkos::RangePolicy<ExecSpace>(exec_, 0, virt_.size()),
         KOKKOS_LAMBDA(const int c, int& worst) {
+          captures(x, vx, cells, area0, fresh, min_ratio, max_aspect);
           Scalar measure;
           bool degraded = false;
           if constexpr (Dim == 1) {
@@ -678,6 +682,7 @@ class Solver {
     Kokkos::parallel_for(
         "tsph::taylor::step2", Kokkos::RangePolicy<ExecSpace>(exec_, 0, real_.size()),
         KOKKOS_LAMBDA(const int i) {
+          captures(traction, nu_bar, e_bar, full, rx);
           Scalar fv[Dim] = {}, fs[NS] = {};
           Scalar gv[Dim][Dim] = {}, gs[NS][Dim] = {};
           for (std::int64_t p = off(i); p < off(i + 1); ++p) {

@@ -1,0 +1,57 @@
+#include "tsph/stability.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+namespace tsph {
+
+namespace {
+// Measured by `./tsph study stability` (docs/stability/stability.md): the largest stable Courant
+// number on the study's grid / bisection. 1D: the shock bar with fixed ends over 10 round trips
+// (below method.md §7's infinite-lattice von Neumann limits for κ ≥ 1.8: the ends bound it);
+// κ = 3.6 was unstable at every C down to 0.3. 2D: the plane wave on triangle centroids over
+// 10 transits (κ = 1.2: 0.9187; κ ≥ 3.0 unstable at every C down to 0.3).
+constexpr double KAPPA_1D[] = {1.2, 1.4, 1.6, 1.8, 2.0, 2.4, 3.0};
+constexpr double C_1D[] = {1.0, 1.0, 1.0, 1.02, 1.02, 1.02, 0.9};
+constexpr double KAPPA_2D[] = {1.2, 1.4, 1.6, 1.8, 2.0, 2.4};
+constexpr double C_2D[] = {0.9187, 0.95, 0.965, 0.9725, 1.0, 0.8313};
+
+template <std::size_t N>
+double interpolate(const double (&k)[N], const double (&c)[N], double kappa) {
+  if (kappa <= k[0]) return c[0];
+  if (kappa > k[N - 1]) return 0;  // beyond the last κ with a stable C
+  std::size_t i = 0;
+  while (kappa > k[i + 1]) ++i;
+  const double s = (kappa - k[i]) / (k[i + 1] - k[i]);
+  return c[i] + s * (c[i + 1] - c[i]);
+}
+}  // namespace
+
+double stable_courant(int dim, double kappa) {
+  return dim == 1 ? interpolate(KAPPA_1D, C_1D, kappa) : interpolate(KAPPA_2D, C_2D, kappa);
+}
+
+void check_courant(const Scene& scene, double courant) {
+  if (scene.allow_unstable) return;
+  const double limit = stable_courant(scene.dim(), scene.kernel.support_ratio);
+  // 1e-9: a Courant number computed from dt_s = Δx/c exactly must not trip on round-off.
+  if (courant <= limit * (1 + 1e-9)) return;
+  char msg[512];
+  if (limit == 0)
+    std::snprintf(msg, sizeof msg,
+                  "support_ratio %.4g in %dD: no Courant number was measured stable beyond "
+                  "support_ratio %.4g (docs/stability/stability.md, `./tsph study stability`); "
+                  "the run would blow up. Lower kernel.support_ratio, or set allow_unstable = "
+                  "true to run anyway",
+                  scene.kernel.support_ratio, scene.dim(), scene.dim() == 1 ? 3.0 : 2.4);
+  else
+    std::snprintf(msg, sizeof msg,
+                  "Courant number C = c dt / dx_min = %.6g exceeds the measured stable limit "
+                  "%.4g for support_ratio %.4g in %dD (docs/stability/stability.md, `./tsph "
+                  "study stability`); the run would blow up. Lower it, or set allow_unstable = "
+                  "true to run anyway",
+                  courant, limit, scene.kernel.support_ratio, scene.dim());
+  throw SceneError(scene.file, 0, scene.time.dt > 0 ? "time.dt_s" : "time.courant", msg);
+}
+
+}  // namespace tsph

@@ -1,0 +1,430 @@
+// Stability suite, part 1 (cases/stability/*.toml): long runs, uneven particles, the strong
+// shock with moving particles, and the Mode-I crack tip over 10 t_c. Each test asserts on a
+// measured quantity; where the method has a known failure mode a second test shows that the
+// failure happens and is detected. The figures in the comments were measured with this engine
+// (double precision, Kokkos::OpenMP; the runs are deterministic, and gather-only kernels make
+// them independent of the thread count) and are reproduced by `./tsph study stability`
+// (docs/stability/stability.md).
+//
+// "Energy put in" E_in: the largest total energy (kinetic + strain, method.md §1) up to the end of
+// the loading (the end of a velocity pulse plus the step that straddles it; t = 0 for an initial
+// value problem). Stable = the total energy never exceeds E_in afterwards by more than a
+// stated tolerance; for a constant traction load (the crack) the bound is the work it has done.
+#include <gtest/gtest.h>
+
+#include <Kokkos_Core.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "tsph/initial_state.hpp"
+#include "tsph/run.hpp"
+#include "tsph/scene.hpp"
+#include "tsph/sif.hpp"
+#include "tsph/solver.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using Exec = Kokkos::DefaultExecutionSpace;
+
+std::string scene_path(const std::string& name) {
+  return std::string(TSPH_SOURCE_DIR) + "/cases/stability/" + name + ".toml";
+}
+
+/// A CSV file with a header row, by column name.
+struct Table {
+  std::map<std::string, std::vector<double>> col;
+  const std::vector<double>& operator[](const std::string& name) const {
+    const auto it = col.find(name);
+    if (it == col.end()) throw std::runtime_error("no column " + name);
+    return it->second;
+  }
+};
+
+Table read_csv(const fs::path& path) {
+  std::ifstream in(path);
+  EXPECT_TRUE(in.good()) << path;
+  Table t;
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  std::stringstream hs(line);
+  for (std::string f; std::getline(hs, f, ',');) names.push_back(f);
+  while (std::getline(in, line)) {
+    std::stringstream ls(line);
+    std::string f;
+    for (std::size_t k = 0; k < names.size() && std::getline(ls, f, ','); ++k)
+      t.col[names[k]].push_back(std::stod(f));
+  }
+  return t;
+}
+
+tsph::RunSummary run(const tsph::Scene& scene, const std::string& dir) {
+  tsph::RunOptions o;
+  o.out_dir = (fs::path(TSPH_BINARY_DIR) / "stability_out" / dir).string();
+  fs::remove_all(o.out_dir);
+  return tsph::run_scene(scene, o);
+}
+
+fs::path out_dir(const std::string& dir) {
+  return fs::path(TSPH_BINARY_DIR) / "stability_out" / dir;
+}
+
+/// E_in (the largest total energy up to t_load) and the largest total energy after it.
+struct EnergyGrowth {
+  double e_in = 0, max_after = 0, end = 0;
+  double ratio() const { return max_after / e_in; }
+};
+
+EnergyGrowth energy_growth(const Table& e, double t_load) {
+  EnergyGrowth g;
+  const auto& t = e["t"];
+  const auto& tot = e["total"];
+  for (std::size_t k = 0; k < t.size(); ++k)
+    (t[k] <= t_load ? g.e_in : g.max_after) =
+        std::max(t[k] <= t_load ? g.e_in : g.max_after, tot[k]);
+  g.end = tot.back();
+  return g;
+}
+
+// ---- Long runs: the vibrating bar for 100 periods -------------------------------------------
+
+/// Modal energies of a fixed-fixed bar: mode n has v ∝ sin(nπx/L), σ ∝ cos(nπx/L); with the
+/// particle volumes as quadrature weights the energy of mode n is ¼ρL a_n² + ¼L b_n²/E.
+struct Modes {
+  double first = 0;   // energy in mode 1, the one the initial condition excites
+  double others = 0;  // the sum over modes 2 … N−1
+  double total = 0;   // kinetic + strain (solver.energy())
+};
+
+template <class S>
+Modes modal_energies(const S& solver, const tsph::Scene& scene) {
+  const double L = scene.particles.size[0], rho = scene.material.density;
+  const double E = scene.material.youngs_modulus;
+  auto h = solver.real().to_host();
+  const std::size_t n = h.size();
+  Modes m;
+  for (std::size_t mode = 1; mode < n; ++mode) {
+    double a = 0, b = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double x = h.position(0)(i) / L, w = h.volume()(i);
+      a += 2 / L * w * h.velocity(0)(i) * std::sin(mode * M_PI * x);
+      b += 2 / L * w * h.stress(0)(i) * std::cos(mode * M_PI * x);
+    }
+    const double e = 0.25 * rho * L * a * a + 0.25 * L * b * b / E;
+    (mode == 1 ? m.first : m.others) += e;
+  }
+  const auto [k, s] = solver.energy();
+  m.total = k + s;
+  return m;
+}
+
+struct LongRun {
+  double e0 = 0, min_ratio = 1e300, max_ratio = 0;  // total energy / E(0) over the run
+  double max_others = 0;                            // largest higher-mode energy / E(0)
+  std::vector<double> others;                       // higher-mode energy / E(0) per 10 periods
+};
+
+LongRun vibrating_bar(double kappa, double courant, int periods) {
+  const auto scene = tsph::load_scene(
+      scene_path("vibrating_bar_long"),
+      {"kernel.support_ratio=" + std::to_string(kappa), "time.courant=" + std::to_string(courant),
+       "time.end_s=" + std::to_string(periods * std::sqrt(2.0))});
+  const auto init = tsph::build_initial_state(scene);
+  const double dt = tsph::scene_dt(scene, init.min_spacing);
+  tsph::Solver<1, double, tsph::EffectSet<false, false>, Exec> solver(scene, init, dt);
+  const long steps = std::lround(scene.time.end / dt);
+  const long per_period = std::lround(std::sqrt(2.0) / dt);
+  LongRun r;
+  r.e0 = modal_energies(solver, scene).total;
+  for (long k = 1; k <= steps; ++k) {
+    solver.step();
+    if (k % 10 == 0 || k == steps) {
+      const auto [kin, str] = solver.energy();
+      r.min_ratio = std::min(r.min_ratio, (kin + str) / r.e0);
+      r.max_ratio = std::max(r.max_ratio, (kin + str) / r.e0);
+    }
+    if (k % (10 * per_period) == 0 || k == steps) {
+      const Modes m = modal_energies(solver, scene);
+      r.others.push_back(m.others / r.e0);
+      r.max_others = std::max(r.max_others, m.others / r.e0);
+    }
+  }
+  return r;
+}
+
+TEST(LongRun, VibratingBarCompact100Periods) {
+  // κ = 1.2, C = 0.9, N = 51, 11112 steps. Measured: E/E(0) decays monotonically to 0.99336
+  // (Lax–Wendroff dissipation of the first mode, 0.66 % in 100 periods) and never exceeds 1
+  // (max 1.0 exactly, the initial sample); energy outside the first mode ≤ 1.2e-29 E(0), i.e.
+  // round-off: no mode grows. Bounds: E ≤ (1 + 1e-9) E(0) (no growth at all), E ≥ 0.99 E(0)
+  // (1.5 × the measured loss), higher modes ≤ 1e-20 E(0).
+  const LongRun r = vibrating_bar(1.2, 0.9, 100);
+  EXPECT_LE(r.max_ratio, 1 + 1e-9);
+  EXPECT_GE(r.min_ratio, 0.99);
+  EXPECT_LT(r.min_ratio, 0.999) << "no dissipation at C = 0.9: the run did not happen?";
+  EXPECT_LE(r.max_others, 1e-20);
+}
+
+TEST(LongRun, VibratingBarWideSupport100Periods) {
+  // κ = 2.4 (the general 2D support), C = 0.9, N = 51. Measured: the total energy *grows*,
+  // linearly in time, by 2.25e-5 E(0) per period: E/E(0) max 1.00225 after 100 periods (1.0091
+  // after 400). The growth is in the first mode (energy outside it stays ≈ 1.6e-7 E(0) and does
+  // not grow between 100 and 400 periods); the interior scheme is stable up to C = 1.392
+  // (method.md §7), so it comes from the fixed ends. Bound: E ≤ 1.0035 E(0) (1.5 × the
+  // measured growth), higher modes ≤ 1e-6 E(0) (6 × measured).
+  const LongRun r = vibrating_bar(2.4, 0.9, 100);
+  EXPECT_LE(r.max_ratio, 1.0035);
+  EXPECT_GE(r.min_ratio, 0.999);
+  EXPECT_LE(r.max_others, 1e-6);
+}
+
+TEST(LongRun, WideSupportInsideVonNeumannLimitIsCaught) {
+  // Failure shown: with fixed ends, κ = 2.4 is not stable up to its 1D von Neumann limit 1.392
+  // (method.md §7, an infinite lattice). Measured, N = 51: at C = 1.0 the energy outside the first
+  // mode grows exponentially (2.5e-8 E(0) at 100 periods, 1.4e-6 at 200, 4.2e-3 at 400, mode 7,
+  // about 4e-4 per step; `./tsph study stability`, long_run_energy.csv); at C = 1.1 the runaway
+  // guard stops the run at step 7050, at C = 1.2 at step 1700, at C = 1.3 at step 670. Asserted:
+  // C = 1.2 fails (status "failed", guard message) within 100 periods (8334 steps).
+  // allow_unstable: the engine refuses C above its measured limit (1.02 at κ = 2.4).
+  const auto scene = tsph::load_scene(
+      scene_path("vibrating_bar_long"),
+      {"kernel.support_ratio=2.4", "time.courant=1.2", "allow_unstable=true"});
+  const auto s = run(scene, "vibrating_bar_k2.4_c1.2");
+  EXPECT_EQ(s.status, "failed");
+  EXPECT_NE(s.message.find("runaway energy"), std::string::npos) << s.message;
+  EXPECT_LT(s.steps, 8334);
+}
+
+// ---- Uneven particles -----------------------------------------------------------------------
+
+TEST(UnevenParticles, GradedShockBar) {
+  // The paper's non-uniform bar (method.md §9): x = L[ξ + (0.3/2π) sin 2πξ], C = 1 on the
+  // smallest spacing (Δt = 3.5e-5 s, 572 steps). Measured: status ok; E_in = 98224 J/m², largest
+  // energy afterwards 0.99696 E_in; at x = 0.44 m the plateau mean over [t_a + 0.5, t_a + 2] ms
+  // is −4 MPa × (1 − 0.41 %) (method.md: within 2 %), the largest |σ| over 0–20 ms is 21.65 %
+  // above 4 MPa (method.md: about 21 %; 16.6 % during the first pass). Bounds: energy ≤ E_in
+  // (+1e-9: a uniform C = 1 run keeps exactly E_in); plateau mean within 2 % (method.md's
+  // figure); overshoot ≤ 25 % and ≥ 10 % (a smeared, over-dissipated front or a comparison at
+  // the wrong probe scores lower; growing oscillations higher; grading = 0 scores 2e-14 %).
+  const auto scene = tsph::load_scene(scene_path("shock_bar_graded"));
+  const auto s = run(scene, "shock_bar_graded");
+  ASSERT_EQ(s.status, "ok") << s.message;
+  const auto g =
+      energy_growth(read_csv(out_dir("shock_bar_graded") / "energy.csv"), 2.5e-3 + s.dt_s);
+  EXPECT_LE(g.ratio(), 1.0 + 1e-9);
+  EXPECT_GT(g.e_in, 0.95e5);  // the pulse puts in 1e5 J/m² (method.md §9); measured 98224
+  const auto p = read_csv(out_dir("shock_bar_graded") / "probes.csv");
+  const double s0 = 4e6, ta = 0.44 / 200.0;
+  double sum = 0, peak = 0;
+  int n = 0;
+  for (std::size_t k = 0; k < p["t"].size(); ++k) {
+    const double t = p["t"][k], sx = p["x044.stress_xx"][k];
+    peak = std::max(peak, std::abs(sx));
+    if (t > ta + 0.5e-3 && t < ta + 2.0e-3) sum += sx, ++n;
+  }
+  ASSERT_GT(n, 20);
+  EXPECT_NEAR(sum / n / -s0, 1.0, 0.02);
+  EXPECT_LE(peak / s0 - 1, 0.25);
+  EXPECT_GE(peak / s0 - 1, 0.10);
+}
+
+struct PlaneWave {
+  tsph::RunSummary summary;
+  EnergyGrowth energy;
+  double overshoot = 0;  // largest |σ_xx| at the probe / ρ c_d v0 − 1
+};
+
+PlaneWave plane_wave(const std::vector<std::string>& overrides, const std::string& dir) {
+  const auto scene = tsph::load_scene(scene_path("plane_wave"), overrides);
+  PlaneWave r;
+  r.summary = run(scene, dir);
+  if (r.summary.status != "ok") return r;
+  r.energy = energy_growth(read_csv(out_dir(dir) / "energy.csv"), 1e-3 + 1.5 * r.summary.dt_s);
+  const auto p = read_csv(out_dir(dir) / "probes.csv");
+  const double s0 = scene.material.density * scene.material.wave_speed() * 1.0;
+  for (double sx : p["mid.stress_xx"]) r.overshoot = std::max(r.overshoot, std::abs(sx) / s0 - 1);
+  return r;
+}
+
+TEST(UnevenParticles, JitteredPlate) {
+  // The 2D plane wave on particles jittered by 10 % and 20 % of the spacing (seed 1), κ = 2.4,
+  // C = 0.8 on the smallest triangle edge. Measured (jitter 0 / 0.1 / 0.2): largest energy after
+  // the pulse 1.00064 / 0.99843 / 0.99389 E_in; overshoot of σ_xx at the probe over the plateau
+  // ρ c_d v0 = 438 kPa 20.4 / 18.2 / 16.1 % (the regular lattice's own Gibbs overshoot is the
+  // largest: jitter does not make the oscillation worse). Bounds: energy ≤ 1.01 E_in (the
+  // regular lattice's 0.064 % excess is the discrete energy not being exactly the scheme's
+  // invariant), overshoot ≤ 25 %.
+  for (const char* j : {"0.1", "0.2"}) {
+    const auto r = plane_wave({std::string("particles.jitter=") + j}, std::string("plate_j") + j);
+    ASSERT_EQ(r.summary.status, "ok") << "jitter " << j << ": " << r.summary.message;
+    EXPECT_LE(r.energy.ratio(), 1.01) << "jitter " << j;
+    EXPECT_LE(r.overshoot, 0.25) << "jitter " << j;
+    EXPECT_GT(r.overshoot, 0.05) << "jitter " << j << ": no front reached the probe?";
+  }
+}
+
+TEST(UnevenParticles, JitteredPlateUnstableLayoutIsCaught) {
+  // Failure shown: the same plate with seed 2 (jitter 0.1) is unstable at any Courant number
+  // tried: total energy 3.6 E_in at 45.6 ms with C = 0.8, 1.08 E_in with C = 0.4, growing
+  // exponentially from a particle next to the driven left edge (real particle 288, initially at
+  // (0.023, 0.177)). Run to 0.2 s the runaway-energy guard stops it: measured at step 1040 of
+  // 2191. Asserted: status "failed" with the guard's message, and more than E_in before that
+  // (the 45.6 ms run: energy at the end > 1.5 E_in). When the instability is cured, this test
+  // fails and should become a stability test.
+  const auto r = plane_wave({"particles.jitter=0.1", "particles.seed=2"}, "plate_j0.1_seed2");
+  ASSERT_EQ(r.summary.status, "ok") << r.summary.message;
+  EXPECT_GT(r.energy.end, 1.5 * r.energy.e_in);
+  const auto scene = tsph::load_scene(
+      scene_path("plane_wave"), {"particles.jitter=0.1", "particles.seed=2", "time.end_s=0.2"});
+  const auto s = run(scene, "plate_j0.1_seed2_long");
+  EXPECT_EQ(s.status, "failed");
+  EXPECT_NE(s.message.find("runaway energy"), std::string::npos) << s.message;
+}
+
+TEST(UnevenParticles, CompactStencilOnJitterIsCaught) {
+  // Failure shown: κ = 1.2 reaches only nearest neighbours on a regular lattice; on a 10 %
+  // jittered one the scheme is violently unstable. Measured: runaway guard at step 10 (the
+  // first check), total energy 9.4e27 J/m against the bound 2e6.
+  const auto r =
+      plane_wave({"particles.jitter=0.1", "kernel.support_ratio=1.2"}, "plate_j0.1_k1.2");
+  EXPECT_EQ(r.summary.status, "failed");
+  EXPECT_LE(r.summary.steps, 20);
+}
+
+// ---- Strong shock: 5 % strain with moving particles -----------------------------------------
+
+TEST(StrongShock, MovingParticlesNoCrossingNoNaN) {
+  // v0 = 0.05 c, moving particles, C = 0.9 on the initial spacing, 889 steps (4 passes).
+  // Every step: positions finite and strictly increasing. Measured: smallest spacing 0.88285 Δx
+  // (the plateau's exact 0.95 Δx, less the Lax–Wendroff overshoot at the front, about 2.3 ×
+  // the plateau strain), largest 1.03165 Δx (the tensile undershoot behind it); largest energy
+  // after the pulse 0.99949 E_in. Bounds: smallest spacing in (0.8, 0.96) Δx (far from a
+  // crossing at 0, and the compression must have happened), largest < 1.1 Δx, energy ≤ E_in.
+  const auto scene = tsph::load_scene(scene_path("shock_bar_strong"));
+  const auto init = tsph::build_initial_state(scene);
+  const double dt = tsph::scene_dt(scene, init.min_spacing);
+  tsph::Solver<1, double, tsph::EffectSet<true, false>, Exec> solver(scene, init, dt);
+  const long steps = std::lround(scene.time.end / dt);
+  const double dx = scene.min_spacing();
+  double min_gap = 1e300, max_gap = 0, e_in = 0, max_after = 0;
+  bool finite = true;
+  for (long k = 1; k <= steps; ++k) {
+    solver.step();
+    auto h = solver.real().to_host();
+    for (std::size_t i = 0; i < h.size(); ++i) {
+      finite = finite && std::isfinite(h.position(0)(i)) && std::isfinite(h.velocity(0)(i)) &&
+               std::isfinite(h.stress(0)(i));
+      if (i > 0) {
+        const double gap = (h.position(0)(i) - h.position(0)(i - 1)) / dx;
+        min_gap = std::min(min_gap, gap);
+        max_gap = std::max(max_gap, gap);
+      }
+    }
+    const auto [kin, str] = solver.energy();
+    (solver.time() <= 2.5e-3 + dt ? e_in : max_after) =
+        std::max(solver.time() <= 2.5e-3 + dt ? e_in : max_after, kin + str);
+  }
+  EXPECT_TRUE(finite);
+  EXPECT_GT(min_gap, 0.8);
+  EXPECT_LT(min_gap, 0.96) << "the 5 % compression never happened?";
+  EXPECT_LT(max_gap, 1.1);
+  EXPECT_LE(max_after, e_in);
+  std::printf("strong shock: spacing %.5f .. %.5f dx, energy after pulse %.5f E_in\n", min_gap,
+              max_gap, max_after / e_in);
+}
+
+TEST(StrongShock, CourantOneOnInitialSpacingIsCaught) {
+  // Failure shown (method.md §6): C = 1 on the initial spacing is ≈ 1.05 on the compressed one.
+  // Measured: the run stops at step 74 (t = 3.7 ms), a virtual particle with no neighbours left
+  // (the unstable front has torn the layout apart), status "failed".
+  const auto scene = tsph::load_scene(scene_path("shock_bar_strong"), {"time.courant=1.0"});
+  const auto s = run(scene, "shock_bar_strong_c1");
+  EXPECT_EQ(s.status, "failed");
+  EXPECT_LT(s.steps, 800);
+}
+
+// ---- Crack tip: Model H to 10 t_c -----------------------------------------------------------
+
+TEST(CrackTip, HalfModelTenCrackTimes) {
+  // cases/stability/crack_half_10tc.toml: 201 × 41, κ = 1.4, C = 0.9, 445 steps to 10 t_c.
+  // Energy bound: with a constant traction σ0 on the top edge, the energy in the body can only
+  // come from its work W(t) = σ0 ∫ u_y dx along the top (trapezoid over its particles); a
+  // dissipative stable scheme keeps E ≤ W. Tip mode (method.md §9, tsph::SifSampler): the
+  // odd–even amplitude of σ_yy over the 4 ligament particles ahead of the tip and of the face
+  // opening velocity over the 4 face positions behind it, relative to their mean magnitude.
+  // Measured (every 5 steps from 1.5 t_c): E/W at most 1.00118 (the discrete energy exceeds the
+  // work by 0.12 %: the constrained traction update of method.md §5.4 is not exactly
+  // energy-consistent); tip mode (stress) 0.14–0.16 from 2 t_c on, max 0.1643, no growth (0.1441
+  // at 10 t_c); tip mode (opening) 0.82 at 2 t_c, growing slowly to 0.9806 at 10 t_c (max
+  // 0.9912). Bounds: finite, E ≤ 1.01 W (8 × the measured excess), stress mode ≤ 0.25,
+  // opening mode ≤ 1.5 (the alternating part of the opening velocity stays of the order of its
+  // mean: it is large, but it does not run away).
+  const auto scene = tsph::load_scene(scene_path("crack_half_10tc"));
+  const auto init = tsph::build_initial_state(scene);
+  const double dt = tsph::scene_dt(scene, init.min_spacing);
+  tsph::Solver<2, double, tsph::EffectSet<false, false>, Exec> solver(scene, init, dt);
+  const tsph::SifSampler sif(scene, init);
+  Kokkos::View<int*, Exec::memory_space> idx("sif", sif.particles().size());
+  {
+    auto h = Kokkos::create_mirror_view(idx);
+    for (std::size_t k = 0; k < h.extent(0); ++k) h(k) = sif.particles()[k];
+    Kokkos::deep_copy(idx, h);
+  }
+  const double y_top = scene.particles.origin[1] + scene.particles.size[1];
+  std::vector<std::pair<int, double>> top;  // particle, trapezoid weight (m)
+  {
+    std::vector<std::pair<double, int>> xs;
+    for (std::size_t i = 0; i < init.size(); ++i)
+      if (std::abs(init.y[i] - y_top) < 1e-9) xs.emplace_back(init.x[i], int(i));
+    std::sort(xs.begin(), xs.end());
+    for (std::size_t k = 0; k < xs.size(); ++k) {
+      const double left = k > 0 ? xs[k].first - xs[k - 1].first : 0;
+      const double right = k + 1 < xs.size() ? xs[k + 1].first - xs[k].first : 0;
+      top.emplace_back(xs[k].second, 0.5 * (left + right));
+    }
+  }
+  ASSERT_EQ(top.size(), 201u);
+  const long steps = std::lround(scene.time.end / dt);
+  double max_e_over_w = 0, max_mode_stress = 0, max_mode_opening = 0, mode_stress_end = 0;
+  double mode_opening_end = 0;
+  bool finite = true;
+  for (long k = 1; k <= steps; ++k) {
+    solver.step();
+    if (k % 5 && k != steps) continue;
+    auto u = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), solver.displacement()[1]);
+    double w = 0;
+    for (const auto& [i, len] : top) w += scene.sif.sigma0 * u(i) * len;
+    const auto [kin, str] = solver.energy();
+    finite = finite && std::isfinite(kin + str);
+    const double tc = solver.time() / sif.t_c();
+    if (tc >= 1.5) max_e_over_w = std::max(max_e_over_w, (kin + str) / w);
+    const auto g = solver.gather(idx);
+    const auto x =
+        sif.evaluate(std::vector<double>(g.data(), g.data() + g.size()), int(g.extent(1)));
+    if (tc >= 1.5) {
+      max_mode_stress = std::max(max_mode_stress, x.tip_mode_stress);
+      max_mode_opening = std::max(max_mode_opening, x.tip_mode_opening);
+    }
+    mode_stress_end = x.tip_mode_stress;
+    mode_opening_end = x.tip_mode_opening;
+  }
+  std::printf(
+      "crack 10 t_c: max E/W %.5f, tip mode stress max %.4f end %.4f, opening max %.4f "
+      "end %.4f\n",
+      max_e_over_w, max_mode_stress, mode_stress_end, max_mode_opening, mode_opening_end);
+  EXPECT_TRUE(finite);
+  EXPECT_LE(max_e_over_w, 1.01);
+  EXPECT_GT(max_e_over_w, 0.5) << "the load did no work?";
+  EXPECT_LE(max_mode_stress, 0.25);
+  EXPECT_LE(max_mode_opening, 1.5);
+}
+
+}  // namespace
