@@ -124,6 +124,21 @@ TEST(Cases, ShockBarAboveCourantOneDivergesWhenAllowed) {
   }
 }
 
+TEST(Cases, GuardIntervalComesFromTheScene) {
+  // output.guard_every sets the steps between blow-up checks: the diverging C = 1.02 run (caught
+  // at step 140 with the default 10) is caught at a multiple of 50 with guard_every = 50.
+  const auto scene = tsph::load_scene(
+      case_path("shock_bar"),
+      {"time.courant=1.02", "allow_unstable=true", "output.guard_every=50"});
+  EXPECT_EQ(scene.output.guard_every, 50);
+  EXPECT_EQ(tsph::load_scene(case_path("shock_bar")).output.guard_every, 10);
+  const auto s = run_case(scene, "shock_bar_guard50");
+  ASSERT_EQ(s.at("status"), "failed");
+  EXPECT_EQ(s.at("steps").get<long>() % 50, 0) << s.at("steps");
+  EXPECT_THROW(tsph::load_scene(case_path("shock_bar"), {"output.guard_every=-1"}),
+               tsph::SceneError);
+}
+
 TEST(Cases, StableCourantLimits) {
   // The measured limits of docs/stability/stability.md at tabulated κ, interpolated between.
   EXPECT_DOUBLE_EQ(tsph::stable_courant(1, 1.2), 1.0);

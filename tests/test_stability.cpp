@@ -371,7 +371,7 @@ TEST(CrackTip, HalfModelTenCrackTimes) {
   const auto init = tsph::build_initial_state(scene);
   const double dt = tsph::scene_dt(scene, init.min_spacing);
   tsph::Solver<2, double, tsph::EffectSet<false, false>, Exec> solver(scene, init, dt);
-  const tsph::SifSampler sif(scene, init);
+  tsph::SifSampler sif(scene, init);
   Kokkos::View<int*, Exec::memory_space> idx("sif", sif.particles().size());
   {
     auto h = Kokkos::create_mirror_view(idx);

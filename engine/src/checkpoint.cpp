@@ -20,7 +20,7 @@ void put(std::string& out, const T& v) {
   out.append(reinterpret_cast<const char*>(&v), sizeof v);
 }
 void put_bytes(std::string& out, const void* p, std::size_t n) {
-  out.append(static_cast<const char*>(p), n);
+  if (n > 0) out.append(static_cast<const char*>(p), n);  // an empty vector's data() may be null
 }
 
 struct Reader {
@@ -112,7 +112,7 @@ Checkpoint read_checkpoint(const std::string& path) {
     if (m > data.size() / sizeof(double)) throw std::runtime_error(path + ": corrupt array " + k);
     const std::string raw = r.bytes(m * sizeof(double));
     std::vector<double> v(m);
-    std::memcpy(v.data(), raw.data(), raw.size());
+    if (m > 0) std::memcpy(v.data(), raw.data(), raw.size());
     c.reals[k] = std::move(v);
   }
   for (auto n = r.get<std::uint64_t>(); n > 0; --n) {
@@ -121,7 +121,7 @@ Checkpoint read_checkpoint(const std::string& path) {
     if (m > data.size() / sizeof(std::int64_t)) throw std::runtime_error(path + ": corrupt array " + k);
     const std::string raw = r.bytes(m * sizeof(std::int64_t));
     std::vector<std::int64_t> v(m);
-    std::memcpy(v.data(), raw.data(), raw.size());
+    if (m > 0) std::memcpy(v.data(), raw.data(), raw.size());
     c.integers[k] = std::move(v);
   }
   if (r.pos != data.size()) throw std::runtime_error(path + ": trailing bytes in checkpoint");

@@ -69,6 +69,11 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   const double dt = scene_dt(scene, init.min_spacing);
   check_courant(scene, scene.material.wave_speed() * dt / init.min_spacing);
   const double ratio = scene.time.end / dt;
+  if (!(ratio <= 1e9))  // also NaN: the parser's estimate uses the nominal spacing
+    throw SceneError(scene.file, 0, "time.end_s",
+                     "needs " + std::to_string(ratio) + " steps of dt = " + std::to_string(dt) +
+                         " s (the layout's smallest spacing is " +
+                         std::to_string(init.min_spacing) + " m); at most 1e9 are allowed");
   const long steps = std::abs(ratio - std::round(ratio)) < 1e-9 * ratio ? long(std::round(ratio))
                                                                         : long(std::ceil(ratio));
   sum.dt_s = dt;
@@ -130,7 +135,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     const auto g = solver.gather(sif_view);
     std::vector<double> rows(g.data(), g.data() + g.size());
     // gather() returns LayoutRight rows on the host: particle k, field f at k * stride + f.
-    const SifSample x = sif->evaluate(rows, int(g.extent(1)));
+    const SifSample x = sif->evaluate(rows, int(g.extent(1)), solver.time());
     std::vector<double> row{solver.time(), solver.time() / sif->t_c(), x.k, x.k_normalised,
                             x.fit_residual, x.opening_velocity, x.tip_mode_stress,
                             x.tip_mode_opening, x.k_j, x.k_j_normalised};
@@ -274,6 +279,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     probes.save(c);
     energy.save(c);
     sif_series.save(c);
+    if (sif) c.reals["sif.state"] = sif->state();
     std::vector<double> times;
     std::string files;
     for (const auto& [t, f] : pvd) {
@@ -298,6 +304,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     probes.restore(c);
     energy.restore(c);
     sif_series.restore(c);
+    if (sif && c.reals.count("sif.state")) sif->restore(c.real("sif.state"));
     const auto& times = c.real("pvd.times");
     std::istringstream files(c.string("pvd.files"));
     std::string f;
@@ -320,7 +327,8 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     while (solver.step_count() < steps) {
       solver.step();
       const long k = solver.step_count();
-      if (opt.guard_every > 0 && (k % opt.guard_every == 0 || k == steps)) {
+      const int guard_every = opt.guard_every > 0 ? opt.guard_every : o.guard_every;
+      if ((guard_every > 0 && k % guard_every == 0) || k == steps) {
         solver.check_finite();
         energy_guard();
         effect_warnings();

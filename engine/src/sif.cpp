@@ -98,7 +98,19 @@ SifSampler::SifSampler(const Scene& scene, const InitialState& init) {
                          " ligament particles; the stress fit needs at least 2");
 }
 
-SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride) const {
+std::vector<double> SifSampler::state() const {
+  std::vector<double> s{prev_t_};
+  s.insert(s.end(), prev_v_.begin(), prev_v_.end());
+  return s;
+}
+
+void SifSampler::restore(const std::vector<double>& s) {
+  if (s.empty()) return;
+  prev_t_ = s[0];
+  prev_v_.assign(s.begin() + 1, s.end());
+}
+
+SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride, double t) {
   auto value = [&](std::size_t k, int field) { return rows[k * stride + field]; };
   const int sig = 2 + normal_stress_, vel = normal_axis_;
   SifSample s;
@@ -150,10 +162,15 @@ SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride) cons
   // Dynamic J integral, domain form (see the header). Fields per vertex: v (0, 1),
   // σ xx, yy, xy (2, 3, 4), u (5, 6).
   const double ex = ahead_x_, ey = ahead_y_;
+  const std::size_t np = particles_.size();
+  const bool have_prev = prev_v_.size() == 2 * np && t > prev_t_;
+  auto accel = [&](std::size_t k, int i) {  // ü_i at particle slot k (backward difference)
+    return (value(k, i) - prev_v_[2 * k + std::size_t(i)]) / (t - prev_t_);
+  };
   double J = 0;
   for (const Cell& c : cells_) {
     double du[2][2] = {}, dv[2][2] = {}, ds[3][2] = {}, dq[2] = {};
-    double vc[2] = {}, sc[3] = {}, qc = 0;
+    double vc[2] = {}, sc[3] = {}, ac[2] = {}, qc = 0;
     for (int a = 0; a < 3; ++a) {
       const std::size_t k = std::size_t(c.v[a]);
       const double g[2] = {c.gx[a], c.gy[a]};
@@ -166,11 +183,14 @@ SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride) cons
         dq[j] += c.q[a] * g[j];
       }
       for (int i = 0; i < 2; ++i) vc[i] += value(k, i) / 3;
+      if (have_prev)
+        for (int i = 0; i < 2; ++i) ac[i] += accel(k, i) / 3;
       for (int m = 0; m < 3; ++m) sc[m] += value(k, 2 + m) / 3;
       qc += c.q[a] / 3;
     }
     const double sig[2][2] = {{sc[0], sc[2]}, {sc[2], sc[1]}};
-    const double div[2] = {ds[0][0] + ds[2][1], ds[2][0] + ds[1][1]};  // ρ ü = ∇·σ
+    const double div[2] = {have_prev ? density_ * ac[0] : ds[0][0] + ds[2][1],
+                           have_prev ? density_ * ac[1] : ds[2][0] + ds[1][1]};  // ρ ü
     double u1[2], v1[2];  // derivatives along the crack axis
     for (int i = 0; i < 2; ++i) {
       u1[i] = du[i][0] * ex + du[i][1] * ey;
@@ -191,6 +211,12 @@ SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride) cons
     J += c.area * (flux + body * qc);
   }
   J *= j_factor_;
+  if (t == t) {  // keep this sample's velocities for the next one
+    prev_t_ = t;
+    prev_v_.resize(2 * np);
+    for (std::size_t k = 0; k < np; ++k)
+      for (int i = 0; i < 2; ++i) prev_v_[2 * k + std::size_t(i)] = value(k, i);
+  }
   s.k_j = (J < 0 ? -1.0 : 1.0) * std::sqrt(std::abs(J) * e_prime_);
   s.k_j_normalised = s.k_j / scale_;
   return s;

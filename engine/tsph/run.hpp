@@ -14,7 +14,7 @@ namespace tsph {
 struct RunOptions {
   std::string out_dir = "out";
   bool write_files = true;
-  int guard_every = 10;        // steps between blow-up checks
+  int guard_every = 0;         // steps between blow-up checks (0: the scene's output.guard_every)
   long checkpoint_every = 0;   // steps between checkpoints (0: none)
   std::string scene_text;      // stored in checkpoints, so a resume needs no scene file
   std::vector<std::string> overrides;

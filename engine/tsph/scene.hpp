@@ -92,6 +92,8 @@
 //   probe_every = 1                           [1] steps between probe samples (0: never)
 //   energy_every = 1                          [1] steps between energy samples (0: never)
 //   snapshot_every = 0                        [0] steps between VTK snapshots (0: first & last)
+//   guard_every = 10                          [10] steps between blow-up checks (NaN/Inf,
+//                                             runaway energy, inverted cells; 0: last step only)
 //   progress = true                           [true] progress line on a terminal
 //
 //   [reference]                               [none] analytic solution for `errors` in summary
@@ -230,6 +232,7 @@ struct OutputOptions {
   int probe_every = 1;
   int energy_every = 1;
   int snapshot_every = 0;
+  int guard_every = 10;
   bool progress = true;
 };
 

@@ -11,11 +11,14 @@
 // never cross a crack), with the weight q = 1 within window[0] of the tip, falling linearly to 0
 // at window[1]:
 //   J = ∫_A { [σ_ij u_i,1 − (W + T) δ_1j] q,j + (ρ ü_i u_i,1 − ρ u̇_i u̇_i,1) q } dA,
-// axis 1 = `ahead`, W = ½ σ_ij ε_ij, T = ½ ρ u̇·u̇, ρ ü = ∇·σ. Per triangle the displacement,
+// axis 1 = `ahead`, W = ½ σ_ij ε_ij, T = ½ ρ u̇·u̇, ü the backward difference of the velocities
+// of two consecutive samples (at the first sample, and without a time: ρ ü = ∇·σ of the
+// interpolated stress, which the near-tip odd–even mode spoils). Per triangle the displacement,
 // velocity, stress and q are the linear interpolants of the vertex values (constant gradients,
 // centroid values). A half model (crack faces one-sided) integrates one half: J = 2 J_half.
 // K_J = sign(J) √(|J| E'), E' = E/(1 − ν²) in plane strain, E in plane stress (mode I).
 #include <cstddef>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -42,7 +45,12 @@ class SifSampler {
   /// The real particles whose fields a sample needs (gather them in this order).
   const std::vector<int>& particles() const { return particles_; }
   /// `rows`: per particle of particles(), `stride` values: velocity (2), stress (3), displ. (2).
-  SifSample evaluate(const std::vector<double>& rows, int stride) const;
+  /// `t`: the sample's time; samples in time order keep the velocities for ü (see above).
+  SifSample evaluate(const std::vector<double>& rows, int stride,
+                     double t = std::numeric_limits<double>::quiet_NaN());
+  /// The state carried between samples (the previous velocities and time), for checkpoints.
+  std::vector<double> state() const;
+  void restore(const std::vector<double>& state);
 
   double t_c() const { return t_c_; }
   std::size_t fit_points() const { return fit_.size(); }
@@ -63,6 +71,8 @@ class SifSampler {
     double q[3];         // domain weight at the vertices
   };
   std::vector<Cell> cells_;
+  std::vector<double> prev_v_;  // velocities (x, y) per particle at prev_t_
+  double prev_t_ = std::numeric_limits<double>::quiet_NaN();
   double ahead_x_ = 1, ahead_y_ = 0, density_ = 0, e_prime_ = 0, j_factor_ = 1;
   int normal_stress_ = 1, normal_axis_ = 1;
   double body_side_ = 1;  // one-sided faces: +1 when the body lies on the +n side
