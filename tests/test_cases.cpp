@@ -124,6 +124,26 @@ TEST(Cases, ShockBarAboveCourantOneDivergesWhenAllowed) {
   }
 }
 
+TEST(Cases, CrackHalfModelBothExtractions) {
+  // Mode-I crack, half model at 0.05 m, κ = 1.4 (cases/crack_half.toml), against 2 × Freund on
+  // [1.5, 3] t_c. Measured: stress fit 1.553 % (max 8.73 %), J integral 0.215 % (max 0.468 %);
+  // max |K|/(σ0√H) before 0.95 t_c: 0.0493 (fit) and 0.0139 (J). Bounds: the 5 % for the
+  // fit; 1 % for J (five times its figure: it must stay the better extraction) and 0.05 before t_c.
+  const auto scene = tsph::load_scene(case_path("crack_half"), {"output.snapshot_every=0"});
+  const fs::path out = fs::path(TSPH_BINARY_DIR) / "cases_out" / "crack_half";
+  tsph::RunOptions o;
+  o.out_dir = out.string();
+  tsph::run_scene(scene, o);
+  std::ifstream in(out / "summary.json");
+  const nlohmann::json s = nlohmann::json::parse(in);
+  ASSERT_TRUE(fs::is_regular_file(out / "sif.csv"));
+  ASSERT_EQ(s.at("status"), "ok") << s.at("message");
+  EXPECT_LT(error(s, "K_normalised"), 5.0);
+  EXPECT_LT(error(s, "K_J_normalised"), 1.0);
+  EXPECT_LT(error(s, "K_J_normalised"), error(s, "K_normalised"));
+  EXPECT_LT(s.at("extra").at("K_J_before_0.95tc_max_abs").get<double>(), 0.05);
+}
+
 TEST(Cases, GuardIntervalComesFromTheScene) {
   // output.guard_every sets the steps between blow-up checks: the diverging C = 1.02 run (caught
   // at step 140 with the default 10) is caught at a multiple of 50 with guard_every = 50.
