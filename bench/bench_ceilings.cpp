@@ -11,7 +11,7 @@
 //         8 AVX-512 registers (or 16 AVX2 ones) of independent FMAs per loop trip, enough to
 //         cover the FMA latency (4 cycles) × 2 pipes. GCC vectorises the fixed-size inner loop:
 //         objdump -d of bench_ceilings shows the loop as vfmadd…pd on zmm registers (see
-//         bench/RESULTS.md for the check). 2 flops counted per FMA.
+//         the README (Benchmarks) for the check). 2 flops counted per FMA.
 #include <benchmark/benchmark.h>
 
 #include <chrono>

@@ -20,7 +20,7 @@
 // ---- Flop and byte model (read off engine/tsph/solver.hpp, kernels/tsph/*.hpp) -------------
 // d = Dim, ns = Voigt size (1D: 1, 2D: 3), S = sizeof(Scalar), nf = d + ns fields per particle
 // (velocity + stress). An FMA counts 2 flops, a divide or sqrt 1 (it costs far more cycles:
-// see RESULTS.md). Bytes are the compulsory traffic with perfect reuse of gathered neighbour
+// see the README, Benchmarks). Bytes are the compulsory traffic with perfect reuse of gathered neighbour
 // values (each source value read from memory once per kernel), writes counted once (no
 // write-allocate; a write-allocate cache adds one read per written byte).
 //

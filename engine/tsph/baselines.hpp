@@ -737,6 +737,7 @@ struct RadialFreeEdge {
     const auto s = real.stresses();
     const auto idx = edge;
     const Scalar ox = Scalar(cx), oy = Scalar(cy);
+    // int(voigt::..): Kokkos::Array::operator[] binds a reference, which would ODR-use the host constant in device code.
     Kokkos::parallel_for(
         "tsph::baseline::free_edge", Kokkos::RangePolicy<ExecSpace>(exec, 0, idx.extent(0)),
         KOKKOS_LAMBDA(const int k) {
@@ -744,12 +745,12 @@ struct RadialFreeEdge {
           const Scalar px = x[0](i) - ox, py = x[1](i) - oy;
           const Scalar r = Kokkos::Experimental::sqrt(px * px + py * py);
           const Scalar tx = -py / r, ty = px / r;  // tangent (n turned +90°)
-          const Scalar sxx = s[voigt::XX](i), syy = s[voigt::YY](i), sxy = s[voigt::XY](i);
+          const Scalar sxx = s[int(voigt::XX)](i), syy = s[int(voigt::YY)](i), sxy = s[int(voigt::XY)](i);
           const Scalar snn = ty * ty * sxx + tx * tx * syy - 2 * tx * ty * sxy;
           const Scalar stt = tx * tx * sxx + ty * ty * syy + 2 * tx * ty * sxy - nb * snn;
-          s[voigt::XX](i) = stt * tx * tx;
-          s[voigt::YY](i) = stt * ty * ty;
-          s[voigt::XY](i) = stt * tx * ty;
+          s[int(voigt::XX)](i) = stt * tx * tx;
+          s[int(voigt::YY)](i) = stt * ty * ty;
+          s[int(voigt::XY)](i) = stt * tx * ty;
         });
     exec.fence();
   }
