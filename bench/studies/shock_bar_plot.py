@@ -18,18 +18,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
-def exact(x, t, L=1.0, c=200.0, v0=10.0, duration=2.5e-3, rho=2000.0):
-    """σ and v of the shock bar: incident wave and its reflections, χ on [0, duration)."""
-    T = 2 * L / c
-    chi = lambda tau: 1.0 if 0.0 <= tau < duration else 0.0  # noqa: E731
-    s = v = 0.0
-    k = 0
-    while k * T <= t:
-        a, b = chi(t - k * T - x / c), chi(t - k * T - (2 * L - x) / c)
-        s += a + b
-        v += a - b
-        k += 1
-    return -rho * c * v0 * s, v0 * v
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from paper import shock_exact as exact  # noqa: E402  (one exact solution for both studies)
 
 
 def main():

@@ -441,7 +441,8 @@ ParticleLayout parse_particles(const TableReader& root, const Material& material
   const int dim = p.dim();
   const std::string why = per_axis(dim);
 
-  if (p.shape == ParticleShape::Disk) {
+  // jitter and seed apply to every shape.
+  auto jitter_and_seed = [&]() {
     p.jitter = r.number("jitter", 0.0);
     if (!(p.jitter >= 0 && p.jitter < MAX_JITTER))
       r.fail("jitter", "must be in [0, 0.45) (a fraction of the spacing), got " + fmt(p.jitter));
@@ -449,6 +450,9 @@ ParticleLayout parse_particles(const TableReader& root, const Material& material
     if (seed < 0 || seed > std::int64_t(std::numeric_limits<unsigned>::max()))
       r.fail("seed", "must be in [0, 4294967295], got " + std::to_string(seed));
     p.seed = unsigned(seed);
+  };
+  if (p.shape == ParticleShape::Disk) {
+    jitter_and_seed();
     return p;
   }
   p.origin = {0, 0};
@@ -479,13 +483,7 @@ ParticleLayout parse_particles(const TableReader& root, const Material& material
     p.count[a] = int(n);
   }
 
-  p.jitter = r.number("jitter", 0.0);
-  if (!(p.jitter >= 0 && p.jitter < MAX_JITTER))
-    r.fail("jitter", "must be in [0, 0.45) (a fraction of the spacing), got " + fmt(p.jitter));
-  const std::int64_t seed = r.integer("seed", 1);
-  if (seed < 0 || seed > std::int64_t(std::numeric_limits<unsigned>::max()))
-    r.fail("seed", "must be in [0, 4294967295], got " + std::to_string(seed));
-  p.seed = unsigned(seed);
+  jitter_and_seed();
   p.grading = r.number("grading", 0.0);
   if (!(std::abs(p.grading) < 1))
     r.fail("grading",
