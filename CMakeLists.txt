@@ -12,6 +12,7 @@ set(TSPH_BACKEND "OpenMP" CACHE STRING "Kokkos execution space the engine runs o
 set_property(CACHE TSPH_BACKEND PROPERTY STRINGS Serial OpenMP Cuda)
 option(TSPH_NATIVE "Compile for the build machine's instruction set (-march=native)" ON)
 option(TSPH_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(TSPH_FP_CONTRACT "Let the host compiler fuse a*b+c into FMAs (faster, but OpenMP and Serial may then differ in the last bits; for benchmarks only)" OFF)
 option(TSPH_BUILD_BENCH "Build the Google Benchmark executables" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
@@ -22,6 +23,15 @@ add_library(tsph::options ALIAS tsph_options)
 target_compile_options(tsph_options INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra>)
 if(TSPH_NATIVE AND NOT TSPH_BACKEND STREQUAL "Cuda")
   target_compile_options(tsph_options INTERFACE -march=native)
+endif()
+# No contraction of a*b+c into an FMA: GCC contracts by default (-ffp-contract=fast), and where it
+# does depends on how each kernel was inlined, which differs between the Serial loop and the
+# OpenMP outlined region. With it off, every host backend and thread count computes the same
+# bits (tests: ReferenceVsParallel, LoopStrategies). The kernels are latency- and
+# bandwidth-bound (README, Benchmarks): the unfused multiply-adds cost little there.
+# TSPH_FP_CONTRACT=ON restores GCC's default, to measure what this costs (README, Benchmarks).
+if(NOT TSPH_BACKEND STREQUAL "Cuda" AND NOT TSPH_FP_CONTRACT)
+  target_compile_options(tsph_options INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
 endif()
 
 add_subdirectory(kernels)

@@ -15,10 +15,14 @@ if(TSPH_BUILD_TESTS)
   # Keep the benchmarks building and running: one small size as a test.
   add_test(NAME bench.neighbours.smoke
            COMMAND bench_neighbours --benchmark_filter=/1000$ --benchmark_min_time=0.01)
+  # Names end in /min_time:…/manual_time where a benchmark sets them, hence "N:1000/".
   add_test(NAME bench.step.smoke
-           COMMAND bench_step --benchmark_filter=N:1000$ --benchmark_min_time=0.01)
+           COMMAND bench_step --benchmark_filter=N:1000/ --benchmark_min_time=0.01)
   add_test(NAME bench.ceilings.smoke
            COMMAND bench_ceilings --benchmark_filter=BM_Triad/16384|BM_Fma --benchmark_min_time=0.01)
+  # A filter that matches nothing exits 0 after "Failed to match any benchmarks": make it fail.
+  set_tests_properties(bench.neighbours.smoke bench.step.smoke bench.ceilings.smoke PROPERTIES
+                       FAIL_REGULAR_EXPRESSION "Failed to match any benchmarks;ERROR OCCURRED")
   # BEGIN acc
   # The accuracy-cost study's smoke subset (bench/studies/accuracy_cost.py --quick, < 1 min): every
   # run must succeed (the unstable one must blow up) and the vibrating bar must converge.

@@ -212,20 +212,24 @@ tsph::Scene make_scene(int dim, long n) {
 struct Prepared {
   int dim = 0;
   long n = 0;
+  tsph::ParticleOrder order = tsph::ParticleOrder::Layout;
   tsph::Scene scene;
   tsph::InitialState init;
   double dt = 0;
 };
 std::unique_ptr<Prepared> g_prepared;
 
-const Prepared& prepared(int dim, long n) {
-  if (!g_prepared || g_prepared->dim != dim || g_prepared->n != n) {
+const Prepared& prepared(int dim, long n, tsph::ParticleOrder order) {
+  if (!g_prepared || g_prepared->dim != dim || g_prepared->n != n || g_prepared->order != order) {
     g_prepared.reset();
     auto p = std::make_unique<Prepared>();
     p->dim = dim;
     p->n = n;
+    p->order = order;
     p->scene = make_scene(dim, n);
     p->init = tsph::build_initial_state(p->scene);
+    // The cell list's cell: the support radius.
+    tsph::reorder_particles(p->init, order, p->scene.kernel.support_ratio * p->scene.min_spacing());
     p->dt = p->scene.time.courant * p->init.min_spacing / p->scene.material.wave_speed();
     g_prepared = std::move(p);
   }
@@ -239,12 +243,24 @@ struct AnySolver {
 template <class S>
 struct SolverBox : AnySolver {
   S solver;
-  SolverBox(const tsph::Scene& s, const tsph::InitialState& i, double dt) : solver(s, i, dt) {}
+  SolverBox(const tsph::Scene& s, const tsph::InitialState& i, double dt, tsph::LoopStrategy st)
+      : solver(s, i, dt, Exec(), st) {}
 };
 std::unique_ptr<AnySolver> g_solver;
 
+// One point of the layout/loop-strategy knobs (README, Benchmarks): the default is
+// {Layout, Cached, Range}.
+struct Knobs {
+  tsph::ParticleOrder order = tsph::ParticleOrder::Layout;
+  tsph::LoopStrategy strategy;
+  std::string name() const {
+    return std::string(tsph::to_string(order)) + "/" + tsph::to_string(strategy.pairs) + "/" +
+           tsph::to_string(strategy.policy);
+  }
+};
+
 template <class S>
-S& solver_for(const std::string& key, int dim, long n) {
+S& solver_for(const std::string& key, int dim, long n, const Knobs& knobs = Knobs()) {
   if (!g_solver || g_solver->key != key) {
     g_solver.reset();  // free the previous configuration's views first
     static const bool hooked = [] {  // views must go before Kokkos::finalize
@@ -252,8 +268,8 @@ S& solver_for(const std::string& key, int dim, long n) {
       return true;
     }();
     (void)hooked;
-    const Prepared& p = prepared(dim, n);
-    auto box = std::make_unique<SolverBox<S>>(p.scene, p.init, p.dt);
+    const Prepared& p = prepared(dim, n, knobs.order);
+    auto box = std::make_unique<SolverBox<S>>(p.scene, p.init, p.dt, knobs.strategy);
     box->key = key;
     g_solver = std::move(box);
   }
@@ -323,12 +339,12 @@ Work work_of(Phase phase, double n_real, double n_virt, double pairs_total) {
 }
 
 template <int Dim, class Scalar, bool Moving>
-void bench(benchmark::State& state, long n, Phase phase) {
+void bench(benchmark::State& state, long n, Phase phase, const Knobs& knobs = Knobs()) {
   using Effects = tsph::EffectSet<Moving, Moving>;
   using S = tsph::Solver<Dim, Scalar, Effects, Exec>;
   const std::string key = std::to_string(Dim) + (sizeof(Scalar) == 8 ? "d" : "f") +
-                          (Moving ? "m" : "x") + std::to_string(n);
-  S& solver = solver_for<S>(key, Dim, n);
+                          (Moving ? "m" : "x") + std::to_string(n) + knobs.name();
+  S& solver = solver_for<S>(key, Dim, n, knobs);
   const double n_real = double(solver.real_count()), n_virt = double(solver.virtual_count()),
                pairs = double(solver.pair_count());
   const Work work = work_of<Dim, Scalar, Moving>(phase, n_real, n_virt, pairs);
@@ -393,6 +409,30 @@ void add_config(long n) {
   add<Dim, Scalar, true>(n, Phase::Full);
 }
 
+// The knobs, one at a time from the default (2D, double, fixed particles, full step):
+//   Knobs2D/double/fixed/<order>/<pairs>/<policy>/N:<n>
+// Pair-count-based counters (pairs_per_s, GFLOP/s, GB/s) use the cached strategy's model; for the
+// others read particle_steps_per_s.
+void add_knobs(long n) {
+  std::vector<Knobs> points;
+  for (auto order : {tsph::ParticleOrder::Layout, tsph::ParticleOrder::Cells,
+                     tsph::ParticleOrder::Morton, tsph::ParticleOrder::Shuffled})
+    points.push_back({order, {}});
+  for (auto st : {tsph::LoopStrategy{tsph::PairStrategy::Cached, tsph::LoopPolicy::Team},
+                  tsph::LoopStrategy{tsph::PairStrategy::Recomputed, tsph::LoopPolicy::Range},
+                  tsph::LoopStrategy{tsph::PairStrategy::Recomputed, tsph::LoopPolicy::Team},
+                  tsph::LoopStrategy{tsph::PairStrategy::CellWalk, tsph::LoopPolicy::Range}})
+    points.push_back({tsph::ParticleOrder::Layout, st});
+  for (const Knobs& k : points) {
+    const std::string name = "Knobs2D/double/fixed/" + k.name() + "/N:" + std::to_string(n);
+    auto* b = benchmark::RegisterBenchmark(name.c_str(), [n, k](benchmark::State& st) {
+      bench<2, double, false>(st, n, Phase::Full, k);
+    });
+    b->UseManualTime()->Unit(n >= 100000 ? benchmark::kMillisecond : benchmark::kMicrosecond);
+    b->MinTime(n >= 1000000 ? 0.3 : 0.1);
+  }
+}
+
 const bool registered = [] {
   for (long n : {1000L, 10000L, 100000L, 1000000L}) {
     add_config<2, double>(n);
@@ -407,6 +447,7 @@ const bool registered = [] {
     add_config<1, double>(n);
     add_config<1, float>(n);
   }
+  for (long n : {1000L, 10000L, 100000L, 1000000L}) add_knobs(n);
   return true;
 }();
 

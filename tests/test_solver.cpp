@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <iostream>
+#include <string>
 
 #include "backends.hpp"
 #include "reference/reference_solver.hpp"
@@ -221,5 +223,119 @@ TEST(ReferenceVsParallel, Plate2DJaumann) { compare_with_reference<2, E<false, t
 TEST(ReferenceVsParallel, Plate2DMoving) { compare_with_reference<2, E<true, false>>(plate_scene(tsph::FiChoice::LinearExact)); }
 TEST(ReferenceVsParallel, Plate2DMovingJaumann) { compare_with_reference<2, E<true, true>>(plate_scene(tsph::FiChoice::LinearExact)); }
 TEST(ReferenceVsParallel, Plate2DMovingJaumannPaperFi) { compare_with_reference<2, E<true, true>>(plate_scene(tsph::FiChoice::Paper)); }
+
+// ---- loop strategies and particle orders (pair_sources.hpp, bench_step's knobs) --------------
+
+/// Runs `steps` steps with a strategy on an execution space; the real fields as doubles.
+template <int Dim, class Effects, class Exec>
+std::vector<std::vector<double>> run_with(const Scene& scene, const tsph::InitialState& init,
+                                          tsph::LoopStrategy strategy, int steps) {
+  tsph::Solver<Dim, double, Effects, Exec> solver(scene, init, scene.time.dt, Exec(), strategy);
+  for (int n = 0; n < steps; ++n) solver.step();
+  (void)solver.max_rotation();  // the diagnostic walks the pairs too: must run for every strategy
+  return engine_fields(solver);
+}
+
+const tsph::LoopStrategy STRATEGIES[] = {
+    {tsph::PairStrategy::Cached, tsph::LoopPolicy::Range},
+    {tsph::PairStrategy::Cached, tsph::LoopPolicy::Team},
+    {tsph::PairStrategy::Recomputed, tsph::LoopPolicy::Range},
+    {tsph::PairStrategy::Recomputed, tsph::LoopPolicy::Team},
+    {tsph::PairStrategy::CellWalk, tsph::LoopPolicy::Range},
+};
+
+// Every strategy computes the same sums in the same pair order with the same arithmetic, so it
+// must agree with the default (and hence with the serial reference above) to round-off, and
+// OpenMP must equal Serial bit for bit under every strategy.
+template <int Dim, class Effects>
+void compare_strategies(const Scene& base) {
+  Scene scene = base;
+  scene.effects.moving_particles = Effects::moving_particles;
+  scene.effects.jaumann = Effects::jaumann;
+  const int steps = 50;
+  const auto init = tsph::build_initial_state(scene);
+  const auto ref = run_with<Dim, Effects, Kokkos::Serial>(scene, init, {}, steps);
+  const char** names = Dim == 1 ? FIELD_NAMES_1D : FIELD_NAMES_2D;
+  for (const auto& st : STRATEGIES) {
+    const std::string what = std::string(tsph::to_string(st.pairs)) + "/" + tsph::to_string(st.policy);
+    const auto ser = run_with<Dim, Effects, Kokkos::Serial>(scene, init, st, steps);
+    bool identical = true;
+    for (std::size_t f = 0; f < ref.size(); ++f) {
+      double scale = 0;
+      for (double v : ref[f]) scale = std::max(scale, std::abs(v));
+      for (std::size_t i = 0; i < ref[f].size(); ++i) {
+        ASSERT_NEAR(ser[f][i], ref[f][i], 1e-12 * scale) << what << ": " << names[f] << " of particle " << i;
+        identical = identical && ser[f][i] == ref[f][i];
+      }
+    }
+    std::cout << "[ measured ] " << Dim << "D " << what << ": "
+              << (identical ? "bit-identical to" : "within 1e-12 of") << " cached/range\n";
+#ifdef KOKKOS_ENABLE_OPENMP
+    const auto par = run_with<Dim, Effects, Kokkos::OpenMP>(scene, init, st, steps);
+    for (std::size_t f = 0; f < ser.size(); ++f)
+      ASSERT_EQ(0, std::memcmp(par[f].data(), ser[f].data(), ser[f].size() * sizeof(double)))
+          << what << ": " << names[f] << ": OpenMP (" << Kokkos::OpenMP::concurrency()
+          << " threads) differs from Serial";
+#endif
+  }
+}
+
+TEST(LoopStrategies, Bar1DFixed) { compare_strategies<1, E<false, false>>(bar_scene(tsph::FiChoice::LinearExact)); }
+TEST(LoopStrategies, Bar1DMovingPaperFi) { compare_strategies<1, E<true, false>>(bar_scene(tsph::FiChoice::Paper)); }
+TEST(LoopStrategies, Plate2DFixed) { compare_strategies<2, E<false, false>>(plate_scene(tsph::FiChoice::LinearExact)); }
+TEST(LoopStrategies, Plate2DMovingJaumann) { compare_strategies<2, E<true, true>>(plate_scene(tsph::FiChoice::LinearExact)); }
+
+TEST(LoopStrategies, UnsupportedCombinationsAreRefused) {
+  const Scene scene = plate_scene(tsph::FiChoice::LinearExact);
+  const auto init = tsph::build_initial_state(scene);
+  using S = tsph::Solver<2, double, E<false, false>, Kokkos::Serial>;
+  EXPECT_THROW(S(scene, init, scene.time.dt, Kokkos::Serial(),
+                 {tsph::PairStrategy::CellWalk, tsph::LoopPolicy::Team}),
+               std::invalid_argument);
+  Scene cracked = scene;
+  tsph::Crack c;
+  c.mouth = {0.0, 0.3};
+  c.tip = {0.4, 0.3};
+  cracked.cracks = {c};
+  const auto cinit = tsph::build_initial_state(cracked);
+  EXPECT_NO_THROW(S(cracked, cinit, scene.time.dt));
+  EXPECT_THROW(S(cracked, cinit, scene.time.dt, Kokkos::Serial(),
+                 {tsph::PairStrategy::Recomputed, tsph::LoopPolicy::Range}),
+               std::invalid_argument);
+}
+
+// A run in another particle order is the same run renumbered (to round-off: the neighbour sums
+// run in another order); the orders really differ from the layout's.
+template <int Dim>
+void compare_orders(const Scene& scene) {
+  using Fx = E<true, true>;
+  const int steps = 50;
+  const auto init = tsph::build_initial_state(scene);
+  const auto ref = run_with<Dim, Fx, Kokkos::Serial>(scene, init, {}, steps);
+  const char** names = Dim == 1 ? FIELD_NAMES_1D : FIELD_NAMES_2D;
+  for (auto order : {tsph::ParticleOrder::Cells, tsph::ParticleOrder::Morton,
+                     tsph::ParticleOrder::Shuffled}) {
+    auto moved = init;
+    const auto new_of = tsph::reorder_particles(moved, order, 2.4 * scene.min_spacing(), 5);
+    std::size_t displaced = 0;
+    for (std::size_t i = 0; i < new_of.size(); ++i) displaced += new_of[i] != int(i);
+    // A line's layout is already in cell and Z order; a shuffle, and every order of a plate, moves.
+    if (Dim == 2 || order == tsph::ParticleOrder::Shuffled)
+      EXPECT_GT(displaced, 0u) << tsph::to_string(order) << " leaves every particle in place";
+    else
+      EXPECT_EQ(displaced, 0u) << tsph::to_string(order) << " reorders a line's particles";
+    const auto got = run_with<Dim, Fx, Kokkos::Serial>(scene, moved, {}, steps);
+    for (std::size_t f = 0; f < ref.size(); ++f) {
+      double scale = 0;
+      for (double v : ref[f]) scale = std::max(scale, std::abs(v));
+      for (std::size_t i = 0; i < ref[f].size(); ++i)
+        ASSERT_NEAR(got[f][new_of[i]], ref[f][i], 1e-11 * scale)
+            << tsph::to_string(order) << ": " << names[f] << " of particle " << i;
+    }
+  }
+}
+
+TEST(ParticleOrders, Bar1DIsTheSameRunRenumbered) { compare_orders<1>(bar_scene(tsph::FiChoice::LinearExact)); }
+TEST(ParticleOrders, Plate2DIsTheSameRunRenumbered) { compare_orders<2>(plate_scene(tsph::FiChoice::LinearExact)); }
 
 }  // namespace

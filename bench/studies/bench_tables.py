@@ -3,7 +3,7 @@
 
     ./tsph study bench-tables [--out DIR] [--reps N] [--quick]
 
-DIR (default docs/bench/) receives neighbours.md, step.md, ceilings.md and the raw JSON of every
+DIR (default docs/bench/) receives neighbours.md, step.md, ceilings.md, knobs.md and the raw JSON of every
 run (*.json). The machine is shared and noisy: every figure is the median of --reps repetitions
 (default 3), and the tables show ratios beside the absolute rates. --quick: N ≤ 10^4, 1 repetition
 (a smoke run, seconds).
@@ -157,7 +157,37 @@ def main():
         f.write("\n".join(rows) + "\n\n")
         f.write(f"Phases at N = {nmax:,}, fixed particles, 2 threads, against the ceilings of "
                 f"ceilings.md (`{p_cmd} …`):\n\n" + "\n".join(prow) + "\n")
-    for name in ("neighbours.md", "ceilings.md", "step.md"):
+    # --- the layout and loop-strategy knobs (one at a time from the default) -------------------
+    ksizes = [n for n in sizes if n >= 10000] or sizes
+    kn, k_cmd = run(os.path.join(bench, "bench_step"),
+                    f"Knobs2D/double/fixed/.*/N:({'|'.join(map(str, ksizes))})$", 2, reps,
+                    os.path.join(a.out, "knobs_t2.json"))
+    def knob(kname, n):  # names may carry a "/manual_time" suffix
+        for k, v in kn.items():
+            if k == f"Knobs2D/double/fixed/{kname}/N:{n}" or k.startswith(f"Knobs2D/double/fixed/{kname}/N:{n}/"):
+                return v
+        return None
+    knob_names = sorted({k.split("/")[3] + "/" + k.split("/")[4] + "/" + k.split("/")[5]
+                         for k in kn}, key=lambda x: (x != "layout/cached/range", x))
+    krow = ["| particle order / pairs / loop policy | " +
+            " | ".join(f"N = {n:,}: particle-steps/s (× default)" for n in ksizes) + " |",
+            "|---|" + "---:|" * len(ksizes)]
+    for kname in knob_names:
+        cells = []
+        for n in ksizes:
+            b = knob(kname, n)
+            d = knob("layout/cached/range", n)
+            if not b:
+                cells.append("–")
+                continue
+            r, r0 = b["particle_steps_per_s"], d and d["particle_steps_per_s"]
+            cells.append(f"{g(r)} ({g(r0 and r / r0)})")
+        krow.append(f"| {kname} | " + " | ".join(cells) + " |")
+    with open(os.path.join(a.out, "knobs.md"), "w") as f:
+        f.write(f"2D full step, fixed particles, κ = 2.4, double, 2 threads; each row changes one "
+                f"knob from the default (layout order, cached weights, RangePolicy); medians of "
+                f"{reps} repetitions (`{k_cmd} …`).\n\n" + "\n".join(krow) + "\n")
+    for name in ("neighbours.md", "ceilings.md", "step.md", "knobs.md"):
         print(open(os.path.join(a.out, name)).read())
 
 

@@ -1,9 +1,12 @@
 #include "tsph/initial_state.hpp"
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <map>
+#include <numeric>
 #include <random>
+#include <stdexcept>
 
 namespace tsph {
 
@@ -216,6 +219,76 @@ InitialState build_initial_state(const Scene& scene) {
       throw SceneError(scene.file, 0, "boundary." + scene.boundaries[g].name,
                        "selects no particle (check 'where' and its tolerance)");
   return s;
+}
+
+const char* to_string(ParticleOrder o) {
+  switch (o) {
+    case ParticleOrder::Layout: return "layout";
+    case ParticleOrder::Cells: return "cells";
+    case ParticleOrder::Morton: return "morton";
+    case ParticleOrder::Shuffled: return "shuffled";
+  }
+  return "?";
+}
+
+namespace {
+std::uint64_t spread_bits(std::uint32_t v) {  // bit k of v -> bit 2k
+  std::uint64_t x = v;
+  x = (x | (x << 16)) & 0x0000FFFF0000FFFFull;
+  x = (x | (x << 8)) & 0x00FF00FF00FF00FFull;
+  x = (x | (x << 4)) & 0x0F0F0F0F0F0F0F0Full;
+  x = (x | (x << 2)) & 0x3333333333333333ull;
+  x = (x | (x << 1)) & 0x5555555555555555ull;
+  return x;
+}
+}  // namespace
+
+std::vector<int> reorder_particles(InitialState& s, ParticleOrder order, double cell,
+                                   unsigned seed) {
+  const std::size_t n = s.size();
+  if (!(cell > 0) || !std::isfinite(cell))
+    throw std::invalid_argument("reorder_particles: the cell size must be positive and finite");
+  std::vector<int> by_new(n);  // by_new[new] = old
+  std::iota(by_new.begin(), by_new.end(), 0);
+  if (order == ParticleOrder::Shuffled) {
+    std::mt19937_64 rng(seed);
+    std::shuffle(by_new.begin(), by_new.end(), rng);
+  } else if (order != ParticleOrder::Layout && n > 0) {
+    const double x0 = *std::min_element(s.x.begin(), s.x.end());
+    const double y0 = *std::min_element(s.y.begin(), s.y.end());
+    const double x1 = *std::max_element(s.x.begin(), s.x.end());
+    const auto ncx = std::uint64_t(std::floor((x1 - x0) / cell)) + 1;
+    std::vector<std::uint64_t> key(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto cx = std::uint32_t(std::floor((s.x[i] - x0) / cell));
+      const auto cy = std::uint32_t(std::floor((s.y[i] - y0) / cell));
+      key[i] = order == ParticleOrder::Cells ? std::uint64_t(cy) * ncx + cx
+                                             : spread_bits(cx) | (spread_bits(cy) << 1);
+    }
+    std::stable_sort(by_new.begin(), by_new.end(), [&](int a, int b) { return key[a] < key[b]; });
+  }
+  std::vector<int> new_of(n);
+  for (std::size_t k = 0; k < n; ++k) new_of[by_new[k]] = int(k);
+  auto permute = [&](auto& v) {
+    if (v.size() != n) return;  // absent (empty) arrays stay so
+    auto old = v;
+    for (std::size_t k = 0; k < n; ++k) v[k] = old[by_new[k]];
+  };
+  permute(s.x);
+  permute(s.y);
+  for (auto& f : s.field) permute(f);
+  permute(s.volume);
+  permute(s.mass);
+  permute(s.combination);
+  permute(s.face);
+  permute(s.crack_of);
+  for (auto& c : s.mesh.cells) {
+    for (int q = 0; q < s.dim + 1; ++q) c[q] = new_of[c[q]];
+    if (s.dim == 2) std::rotate(c.begin(), std::min_element(c.begin(), c.end()), c.end());
+    else if (c[1] < c[0]) std::swap(c[0], c[1]);  // 1D segments: measure is |x_b − x_a|
+  }
+  std::sort(s.mesh.cells.begin(), s.mesh.cells.end());
+  return new_of;
 }
 
 }  // namespace tsph

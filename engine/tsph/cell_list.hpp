@@ -27,6 +27,68 @@ struct NeighbourList {
   std::size_t pairs() const { return indices.extent(0); }
 };
 
+/// Device-copyable walker over the cells of a CellList around a point: visits the sources
+/// within the radius in a fixed order (cells lexicographic, sources by index within a cell),
+/// the order of the CSR lists that CellList::query writes.
+template <int Dim, class Scalar, class MemorySpace>
+struct CellWalker {
+  using memory_space = MemorySpace;
+  using positions_type = Kokkos::Array<Kokkos::View<Scalar*, memory_space>, Dim>;
+  positions_type src;
+  Kokkos::View<int*, memory_space> start, sorted;
+  Kokkos::Array<Scalar, Dim> lo;
+  Kokkos::Array<int, Dim> nc;
+  Scalar inv_cell, r2;
+
+  KOKKOS_INLINE_FUNCTION int axis_cell(Scalar x, int d) const {
+    const Scalar q = (x - lo[d]) * inv_cell;
+    if (!(q >= Scalar(0))) return 0;  // also catches NaN
+    const int c = q >= Scalar(nc[d]) ? nc[d] - 1 : int(q);
+    return c;
+  }
+
+  /// Calls f(source index) for every source within the radius of target t, in fixed order.
+  template <class Targets, class F>
+  KOKKOS_INLINE_FUNCTION void for_each(const Targets& tgt, int t, F&& f) const {
+    if (start.extent(0) == 0) return;
+    Scalar xt[Dim];
+    int c0[Dim], c1[Dim];
+    for (int d = 0; d < Dim; ++d) {
+      xt[d] = tgt[d](t);
+      // Cells are clamped, so a target outside the grid still sees the boundary cells; the
+      // distance test below decides. Points beyond one cell of the grid cannot have neighbours.
+      const Scalar q = (xt[d] - lo[d]) * inv_cell;
+      if (!(q >= Scalar(-2) && q <= Scalar(nc[d] + 1))) return;  // also catches NaN
+      const int fq = int(Kokkos::Experimental::floor(q));
+      const int lo_c = fq - 1, hi_c = fq + 1;
+      c0[d] = lo_c < 0 ? 0 : lo_c;
+      c1[d] = hi_c > nc[d] - 1 ? nc[d] - 1 : hi_c;
+      if (c0[d] > c1[d]) return;
+    }
+    int c[Dim];
+    for (int d = 0; d < Dim; ++d) c[d] = c0[d];
+    while (true) {
+      int cell = 0;
+      for (int d = Dim - 1; d >= 0; --d) cell = cell * nc[d] + c[d];
+      for (int k = start(cell); k < start(cell + 1); ++k) {
+        const int s = sorted(k);
+        Scalar r2s = 0;
+        for (int d = 0; d < Dim; ++d) {
+          const Scalar dx = src[d](s) - xt[d];
+          r2s += dx * dx;
+        }
+        if (r2s <= r2) f(s);
+      }
+      int d = 0;
+      while (d < Dim && ++c[d] > c1[d]) {
+        c[d] = c0[d];
+        ++d;
+      }
+      if (d == Dim) break;
+    }
+  }
+};
+
 template <int Dim, class Scalar, class ExecSpace>
 class CellList {
  public:
@@ -97,61 +159,7 @@ class CellList {
   Kokkos::View<int*, memory_space> cell_start() const { return start_; }
 
   /// Device-copyable walker over the cells around a point (no `this` captured in kernels).
-  struct Visitor {
-    positions_type src;
-    Kokkos::View<int*, memory_space> start, sorted;
-    Kokkos::Array<Scalar, Dim> lo;
-    Kokkos::Array<int, Dim> nc;
-    Scalar inv_cell, r2;
-
-    KOKKOS_INLINE_FUNCTION int axis_cell(Scalar x, int d) const {
-      const Scalar q = (x - lo[d]) * inv_cell;
-      if (!(q >= Scalar(0))) return 0;  // also catches NaN
-      const int c = q >= Scalar(nc[d]) ? nc[d] - 1 : int(q);
-      return c;
-    }
-
-    /// Calls f(source index) for every source within the radius of target t, in fixed order.
-    template <class Targets, class F>
-    KOKKOS_INLINE_FUNCTION void for_each(const Targets& tgt, int t, F&& f) const {
-      if (start.extent(0) == 0) return;
-      Scalar xt[Dim];
-      int c0[Dim], c1[Dim];
-      for (int d = 0; d < Dim; ++d) {
-        xt[d] = tgt[d](t);
-        // Cells are clamped, so a target outside the grid still sees the boundary cells; the
-        // distance test below decides. Points beyond one cell of the grid cannot have neighbours.
-        const Scalar q = (xt[d] - lo[d]) * inv_cell;
-        if (!(q >= Scalar(-2) && q <= Scalar(nc[d] + 1))) return;  // also catches NaN
-        const int fq = int(Kokkos::Experimental::floor(q));
-        const int lo_c = fq - 1, hi_c = fq + 1;
-        c0[d] = lo_c < 0 ? 0 : lo_c;
-        c1[d] = hi_c > nc[d] - 1 ? nc[d] - 1 : hi_c;
-        if (c0[d] > c1[d]) return;
-      }
-      int c[Dim];
-      for (int d = 0; d < Dim; ++d) c[d] = c0[d];
-      while (true) {
-        int cell = 0;
-        for (int d = Dim - 1; d >= 0; --d) cell = cell * nc[d] + c[d];
-        for (int k = start(cell); k < start(cell + 1); ++k) {
-          const int s = sorted(k);
-          Scalar r2s = 0;
-          for (int d = 0; d < Dim; ++d) {
-            const Scalar dx = src[d](s) - xt[d];
-            r2s += dx * dx;
-          }
-          if (r2s <= r2) f(s);
-        }
-        int d = 0;
-        while (d < Dim && ++c[d] > c1[d]) {
-          c[d] = c0[d];
-          ++d;
-        }
-        if (d == Dim) break;
-      }
-    }
-  };
+  using Visitor = CellWalker<Dim, Scalar, memory_space>;
 
   Visitor visitor() const {
     return Visitor{sources_, start_, sorted_, lo_, nc_, Scalar(1) / cell_, radius_ * radius_};

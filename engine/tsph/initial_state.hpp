@@ -53,4 +53,19 @@ void disk_layout(const ParticleLayout& layout, std::vector<double>& x, std::vect
 /// Builds the initial state; throws SceneError for an empty group or conflicting prescriptions.
 InitialState build_initial_state(const Scene& scene);
 
+/// Orders of the real particles in memory (the "sorted vs unsorted" knob of bench_step):
+///   Layout    as the layout generates them (rows of the lattice, x fastest; the default);
+///   Cells     by cell of a grid of side `cell` (rows of cells, x fastest), then layout order;
+///   Morton    by the Z-order (bit-interleaved) index of that grid's cell, then layout order;
+///   Shuffled  a random permutation (seed): the worst case for the caches.
+enum class ParticleOrder { Layout, Cells, Morton, Shuffled };
+const char* to_string(ParticleOrder o);
+
+/// Renumbers the real particles of `s` into `order` and the cells' vertices with them; the
+/// cells are sorted again by vertex index (as delaunay_mesh does), so the virtual particles
+/// follow the real ones. Every per-particle array moves; a run is the same up to round-off
+/// (sums over neighbours in another order). Returns new_index[old_index].
+std::vector<int> reorder_particles(InitialState& s, ParticleOrder order, double cell,
+                                   unsigned seed = 1);
+
 }  // namespace tsph

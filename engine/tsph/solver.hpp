@@ -5,6 +5,7 @@
 // instantiation per run, chosen once at the start (engine/src/run.cpp).
 #include <Kokkos_Core.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
@@ -16,6 +17,7 @@
 #include "tsph/corrected_operators.hpp"
 #include "tsph/elasticity.hpp"
 #include "tsph/initial_state.hpp"
+#include "tsph/pair_sources.hpp"
 #include "tsph/pair_weights.hpp"
 #include "tsph/particle_set.hpp"
 #include "tsph/scene.hpp"
@@ -56,8 +58,18 @@ class Solver {
   static constexpr int NS = voigt_size(Dim);
   static constexpr int CORNERS = Dim + 1;
 
-  Solver(const Scene& scene, const InitialState& init, double dt, ExecSpace exec = ExecSpace())
-      : scene_(scene), exec_(exec), dt_(dt) {
+  /// `strategy`: how the step kernels get their pairs (pair_sources.hpp); the default is the
+  /// fastest measured (README, Benchmarks), the others are there for bench_step.
+  Solver(const Scene& scene, const InitialState& init, double dt, ExecSpace exec = ExecSpace(),
+         LoopStrategy strategy = LoopStrategy())
+      : scene_(scene), exec_(exec), dt_(dt), strategy_(strategy) {
+    if (strategy.pairs != PairStrategy::Cached && !scene.cracks.empty())
+      throw std::invalid_argument(std::string("Solver: pairs = ") + to_string(strategy.pairs) +
+                                  " does not support cracks (their visibility test is applied "
+                                  "when the weights are stored); use pairs = cached");
+    if (strategy.pairs == PairStrategy::CellWalk && strategy.policy == LoopPolicy::Team)
+      throw std::invalid_argument("Solver: the team policy splits a target's pair range over "
+                                  "vector lanes; pairs = cell-walk has no pair range");
     const auto& m = scene.material;
     law_ = m.model == MaterialModel::Bar1D
                ? Elasticity<Dim, Scalar>::bar(Scalar(m.youngs_modulus))
@@ -99,6 +111,7 @@ class Solver {
   std::size_t real_count() const { return real_.size(); }
   std::size_t virtual_count() const { return virt_.size(); }
   std::size_t pair_count() const { return to_virtual_.list.pairs() + to_real_.list.pairs(); }
+  LoopStrategy strategy() const { return strategy_; }
   int fpm_fallbacks() const { return fpm_fallbacks_; }
   const std::vector<std::string>& log() const { return log_; }
   Kokkos::View<int*, Mem> face() const { return real_face_; }
@@ -277,33 +290,39 @@ class Solver {
     if constexpr (Dim == 1) {
       return 0;
     } else {
-      const auto u = disp_;
-      const auto cells = cells_;
-      const auto off = to_real_.list.offsets;
-      const auto idx = to_real_.list.indices;
-      const auto wg = to_real_.g;
-      const auto bg = to_real_.big_g;
-      double worst = 0;
-      Kokkos::parallel_reduce(
-          "tsph::diagnostics::max_rotation", Kokkos::RangePolicy<ExecSpace>(exec_, 0, real_.size()),
-          KOKKOS_LAMBDA(const int i, double& m) {
-            Scalar dux_dy = 0, duy_dx = 0;
-            for (std::int64_t p = off(i); p < off(i + 1); ++p) {
-              const int k = idx(p);
-              const Scalar ux = (u[0](cells(k, 0)) + u[0](cells(k, 1)) + u[0](cells(k, 2))) / 3;
-              const Scalar uy = (u[1](cells(k, 0)) + u[1](cells(k, 1)) + u[1](cells(k, 2))) / 3;
-              dux_dy += wg[1](p) * ux;
-              duy_dx += wg[0](p) * uy;
-            }
-            dux_dy -= u[0](i) * bg[1](i);
-            duy_dx -= u[1](i) * bg[0](i);
-            double a = 0.5 * double(duy_dx - dux_dy);
-            a = a < 0 ? -a : a;
-            m = a > m ? a : m;
-          },
-          Kokkos::Max<double>(worst));
-      return worst;
+      switch (strategy_.pairs) {
+        case PairStrategy::Cached: return max_rotation_with(to_real_.cached());
+        case PairStrategy::Recomputed: return max_rotation_with(to_real_.recomputed());
+        case PairStrategy::CellWalk: return max_rotation_with(to_real_.cell_walk());
+      }
+      return 0;
     }
+  }
+
+  template <class Pairs>
+  double max_rotation_with(const Pairs& pairs) const {
+    const auto u = disp_;
+    const auto cells = cells_;
+    const auto bg = to_real_.big_g;
+    double worst = 0;
+    Kokkos::parallel_reduce(
+        "tsph::diagnostics::max_rotation", Kokkos::RangePolicy<ExecSpace>(exec_, 0, real_.size()),
+        KOKKOS_LAMBDA(const int i, double& m) {
+          Scalar dux_dy = 0, duy_dx = 0;
+          pairs.for_each(i, [&](int k, Scalar, const Scalar(&g)[Dim]) {
+            const Scalar ux = (u[0](cells(k, 0)) + u[0](cells(k, 1)) + u[0](cells(k, 2))) / 3;
+            const Scalar uy = (u[1](cells(k, 0)) + u[1](cells(k, 1)) + u[1](cells(k, 2))) / 3;
+            dux_dy += g[1] * ux;
+            duy_dx += g[0] * uy;
+          });
+          dux_dy -= u[0](i) * bg[1](i);
+          duy_dx -= u[1](i) * bg[0](i);
+          double a = 0.5 * double(duy_dx - dux_dy);
+          a = a < 0 ? -a : a;
+          m = a > m ? a : m;
+        },
+        Kokkos::Max<double>(worst));
+    return worst;
   }
 
   /// First real particle with a non-finite velocity, stress or position: throws RunFailure.
@@ -571,12 +590,13 @@ class Solver {
   void weights_with(const VisV& vis_v, const VisR& vis_r) {
     report(compute_pair_weights<Dim, Scalar>(exec_, virt_.positions(), virt_.size(),
                                              real_.positions(), real_.volume(), real_.size(),
-                                             radius_, virtual_rule_, to_virtual_, vis_v),
+                                             radius_, virtual_rule_, to_virtual_, vis_v,
+                                             strategy_.pairs),
            virt_, "virtual");
     const auto r = compute_pair_weights<Dim, Scalar>(exec_, real_.positions(), real_.size(),
                                                      virt_.positions(), virt_.volume(),
                                                      virt_.size(), radius_, real_rule_, to_real_,
-                                                     vis_r);
+                                                     vis_r, strategy_.pairs);
     report(r, real_, "real");
     fpm_fallbacks_ = r.fpm_fallbacks;
   }
@@ -591,6 +611,51 @@ class Solver {
                      " neighbours): raise kernel.support_ratio or check the particle layout");
   }
 
+  /// Runs add(sums, source, a, g̃) over every pair of every target, then finish(target, sums),
+  /// with the strategy's pair source and loop policy (pair_sources.hpp).
+  template <class Add, class Finish>
+  void for_targets(const char* name, const PairWeights<Dim, Scalar, Mem>& w, std::size_t n,
+                   const Add& add, const Finish& finish) const {
+    switch (strategy_.pairs) {
+      case PairStrategy::Cached: return for_targets_with(name, w.cached(), n, add, finish);
+      case PairStrategy::Recomputed: return for_targets_with(name, w.recomputed(), n, add, finish);
+      case PairStrategy::CellWalk: return for_targets_with(name, w.cell_walk(), n, add, finish);
+    }
+  }
+
+  template <class Pairs, class Add, class Finish>
+  void for_targets_with(const char* name, const Pairs& pairs, std::size_t n, const Add& add,
+                        const Finish& finish) const {
+    using Sums = PairSums<Dim, Scalar>;
+    if constexpr (Pairs::has_range) {
+      if (strategy_.policy == LoopPolicy::Team) {
+        using Policy = Kokkos::TeamPolicy<ExecSpace>;
+        const int lanes = std::min(32, Policy::vector_length_max());
+        Kokkos::parallel_for(
+            name, Policy(exec_, int(n), 1, lanes),
+            KOKKOS_LAMBDA(const typename Policy::member_type& m) {
+              const int t = m.league_rank();
+              const auto T = pairs.target(t);
+              Sums s;
+              Kokkos::parallel_reduce(
+                  Kokkos::ThreadVectorRange(m, pairs.begin(t), pairs.end(t)),
+                  [&](const std::int64_t p, Sums& acc) {
+                    pairs.pair(T, p, [&](int j, Scalar a, const Scalar(&g)[Dim]) { add(acc, j, a, g); });
+                  },
+                  s);
+              Kokkos::single(Kokkos::PerThread(m), [&]() { finish(t, s); });
+            });
+        return;
+      }
+    }
+    Kokkos::parallel_for(
+        name, Kokkos::RangePolicy<ExecSpace>(exec_, 0, n), KOKKOS_LAMBDA(const int t) {
+          Sums s;
+          pairs.for_each(t, [&](int j, Scalar a, const Scalar(&g)[Dim]) { add(s, j, a, g); });
+          finish(t, s);
+        });
+  }
+
   /// Step 1: real at tⁿ → virtual at t^{n+½} (method.md §4).
   void step1() {
     const auto rv = real_.velocities();
@@ -599,37 +664,31 @@ class Solver {
     const auto rvol = real_.volume();
     const auto vv = virt_.velocities();
     const auto vs = virt_.stresses();
-    const auto off = to_virtual_.list.offsets;
-    const auto idx = to_virtual_.list.indices;
-    const auto wa = to_virtual_.a;
-    const auto wg = to_virtual_.g;
     const auto bg = to_virtual_.big_g;
     const auto cells = cells_;
     const auto law = law_;
     const bool vertex_values = vertex_values_;
     const Scalar tau = Scalar(0.5 * dt_);
-    Kokkos::parallel_for(
-        "tsph::taylor::step1", Kokkos::RangePolicy<ExecSpace>(exec_, 0, virt_.size()),
-        KOKKOS_LAMBDA(const int k) {
-          Scalar fv[Dim] = {}, fs[NS] = {}, frho = 0;  // Σ a f
-          Scalar gv[Dim][Dim] = {}, gs[NS][Dim] = {};  // Σ g̃ f
-          for (std::int64_t p = off(k); p < off(k + 1); ++p) {
-            const int j = idx(p);
-            const Scalar a = wa(p);
-            Scalar g[Dim];
-            for (int b = 0; b < Dim; ++b) g[b] = wg[b](p);
-            for (int d = 0; d < Dim; ++d) {
-              const Scalar f = rv[d](j);
-              fv[d] += a * f;
-              for (int b = 0; b < Dim; ++b) gv[d][b] += g[b] * f;
-            }
-            for (int c = 0; c < NS; ++c) {
-              const Scalar f = rs[c](j);
-              fs[c] += a * f;
-              for (int b = 0; b < Dim; ++b) gs[c][b] += g[b] * f;
-            }
-            frho += a * rm(j) / rvol(j);
-          }
+    using Sums = PairSums<Dim, Scalar>;
+    const auto add = KOKKOS_LAMBDA(Sums & s, const int j, const Scalar a, const Scalar(&g)[Dim]) {
+      for (int d = 0; d < Dim; ++d) {
+        const Scalar f = rv[d](j);
+        s.fv[d] += a * f;
+        for (int b = 0; b < Dim; ++b) s.gv[d][b] += g[b] * f;
+      }
+      for (int c = 0; c < NS; ++c) {
+        const Scalar f = rs[c](j);
+        s.fs[c] += a * f;
+        for (int b = 0; b < Dim; ++b) s.gs[c][b] += g[b] * f;
+      }
+      s.frho += a * rm(j) / rvol(j);
+    };
+    const auto finish = KOKKOS_LAMBDA(const int k, Sums sums) {
+          auto& fv = sums.fv;
+          auto& fs = sums.fs;
+          auto& frho = sums.frho;
+          auto& gv = sums.gv;
+          auto& gs = sums.gs;
           if (vertex_values) {  // linear-exact value at a cell centroid: the vertex average
             for (int d = 0; d < Dim; ++d) fv[d] = 0;
             for (int c = 0; c < NS; ++c) fs[c] = 0;
@@ -653,7 +712,8 @@ class Solver {
           taylor_update<Dim, Scalar, Effects::jaumann>(law, L, div, 1 / frho, fs, tau, v, s);
           for (int d = 0; d < Dim; ++d) vv[d](k) = v[d];
           for (int c = 0; c < NS; ++c) vs[c](k) = s[c];
-        });
+        };
+    for_targets("tsph::taylor::step1", to_virtual_, virt_.size(), add, finish);
   }
 
   /// Step 2: virtual at t^{n+½} → real at tⁿ⁺¹, prescribed values, positions (method.md §4-§6).
@@ -666,10 +726,6 @@ class Solver {
     const auto grp = real_.group();
     const auto vv = virt_.velocities();
     const auto vs = virt_.stresses();
-    const auto off = to_real_.list.offsets;
-    const auto idx = to_real_.list.indices;
-    const auto wa = to_real_.a;
-    const auto wg = to_real_.g;
     const auto bg = to_real_.big_g;
     const auto mask = mask_;
     const auto traction = traction_;
@@ -679,28 +735,25 @@ class Solver {
     const auto law = law_;
     const Scalar nu_bar = nu_bar_, e_bar = e_bar_;
     const Scalar dt = Scalar(dt_);
-    Kokkos::parallel_for(
-        "tsph::taylor::step2", Kokkos::RangePolicy<ExecSpace>(exec_, 0, real_.size()),
-        KOKKOS_LAMBDA(const int i) {
+    using Sums = PairSums<Dim, Scalar>;
+    const auto add = KOKKOS_LAMBDA(Sums & s, const int k, const Scalar a, const Scalar(&g)[Dim]) {
+      for (int d = 0; d < Dim; ++d) {
+        const Scalar f = vv[d](k);
+        s.fv[d] += a * f;
+        for (int b = 0; b < Dim; ++b) s.gv[d][b] += g[b] * f;
+      }
+      for (int c = 0; c < NS; ++c) {
+        const Scalar f = vs[c](k);
+        s.fs[c] += a * f;
+        for (int b = 0; b < Dim; ++b) s.gs[c][b] += g[b] * f;
+      }
+    };
+    const auto finish = KOKKOS_LAMBDA(const int i, Sums sums) {
           captures(traction, nu_bar, e_bar, full, rx);
-          Scalar fv[Dim] = {}, fs[NS] = {};
-          Scalar gv[Dim][Dim] = {}, gs[NS][Dim] = {};
-          for (std::int64_t p = off(i); p < off(i + 1); ++p) {
-            const int k = idx(p);
-            const Scalar a = wa(p);
-            Scalar g[Dim];
-            for (int b = 0; b < Dim; ++b) g[b] = wg[b](p);
-            for (int d = 0; d < Dim; ++d) {
-              const Scalar f = vv[d](k);
-              fv[d] += a * f;
-              for (int b = 0; b < Dim; ++b) gv[d][b] += g[b] * f;
-            }
-            for (int c = 0; c < NS; ++c) {
-              const Scalar f = vs[c](k);
-              fs[c] += a * f;
-              for (int b = 0; b < Dim; ++b) gs[c][b] += g[b] * f;
-            }
-          }
+          auto& fv = sums.fv;
+          auto& fs = sums.fs;
+          auto& gv = sums.gv;
+          auto& gs = sums.gs;
           const int combo = grp(i);
           const int m = combo >= 0 ? mask(combo) : 0;
           // §5.2: prescribed values at t^{n+½} stand for f_I.
@@ -753,7 +806,8 @@ class Solver {
             disp[d](i) += dx;
             if constexpr (Effects::moving_particles) rx[d](i) += dx;
           }
-        });
+        };
+    for_targets("tsph::taylor::step2", to_real_, real_.size(), add, finish);
   }
 
  private:
@@ -768,6 +822,7 @@ class Solver {
   int fpm_fallbacks_ = 0;
   std::vector<std::string> log_;
   int retriangulations_ = 0;
+  LoopStrategy strategy_;
   bool mesh_fresh_ = true;
   Field area0_;
 
