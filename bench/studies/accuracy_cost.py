@@ -6,7 +6,8 @@ singular case (method.md §9, §10).
 
 Cases: the vibrating bar (smooth; errors σ and u profiles), the shock bar (discontinuous; masked
 and unmasked L2 of σ(L, t)) and the Mode-I crack, half model (singular; L2 of K/(σ0√H) against
-2 × Freund). For each case one-at-a-time variants around a base configuration (support ratio κ,
+2 × Freund, K from the dynamic J integral, the stress fit recorded beside it). For each case
+one-at-a-time variants around a base configuration (support ratio κ,
 Courant number C, precision, the f_I choice, the moving-particles effect, threads), each run over
 a resolution ladder, plus Courant sweeps at a fixed fine spacing. Runs go one at a time (timings
 would disturb each other), each timed by the engine's own summary.json wall_s (set-up, stepping
@@ -254,16 +255,19 @@ def define_cases(quick):
                  note="discontinuous: σ(L, t) over 0–20 ms; masked norm drops samples within "
                       "±1.01Δt of an exact jump (the unmasked norm is about 10% for an exact "
                       "scheme)")
-    crack = Case("crack_half", "cases/crack_half.toml", 2, ["K_normalised",
+    crack = Case("crack_half", "cases/crack_half.toml", 2, ["K_J_normalised", "K_normalised",
                                                             "K_max_relative_error_percent"],
-                 "L2 % of K/(σ0√H) on [1.5, 3] t_c", err_key("K_normalised"), "spacing_m",
+                 "L2 % of K_J/(σ0√H) on [1.5, 3] t_c (J integral)", err_key("K_J_normalised"),
+                 "spacing_m",
                  Config(kappa=1.4, courant=0.9), end_s=1.11e-3,
                  wave_speed=math.sqrt(210e9 * 0.7 / (1.3 * 0.4 * 8000.0)),  # c_d, plane strain
                  expect="no clean order: the tip is singular and the extraction window alone "
                         "costs about 1% (method.md §9: prototype 2% at 0.05 m, 1.6% at 0.025 m, "
                         "1.3% at 0.0125 m with κ = 1.4)",
-                 note="singular: half model, K from the stress fit over r ∈ [0.2, 0.6] m, against "
-                      "2 × Freund")
+                 note="singular: half model, K from the dynamic J integral (domain form over the "
+                      "virtual cells, engine/tsph/sif.hpp) against 2 × Freund; the stress fit over "
+                      "r ∈ [0.2, 0.6] m (method.md §9) is recorded beside it "
+                      "(error_K_normalised, K_max_relative_error_percent: the fit's maximum)")
     if quick:
         vib.series = [("base", vib.base, [26, 51, 101], "ladder", False),
                       ("float", replace(vib.base, precision="float"), [51], "ladder", False),
@@ -455,7 +459,8 @@ CSV_FIELDS = ["case", "series", "level", "dx_m", "kappa", "courant", "precision"
               "steps", "real_particles", "virtual_particles", "dt_s", "wall_s", "wall_s_repeats",
               "cpu_s", "particle_steps_per_s", "load1",
               "error", "error_stress", "error_displacement", "error_stress_at_end_masked",
-              "error_stress_at_end", "error_K_normalised", "K_max_relative_error_percent",
+              "error_stress_at_end", "error_K_J_normalised", "error_K_normalised",
+              "K_max_relative_error_percent",
               "run_dir", "command"]
 
 
