@@ -13,6 +13,7 @@ SifSampler::SifSampler(const Scene& scene, const InitialState& init) {
   normal_axis_ = ax != 0 ? 1 : 0;                         // the axis across the crack line
   normal_stress_ = normal_axis_ == 1 ? 1 /*YY*/ : 0 /*XX*/;
   scale_ = o.sigma0 * std::sqrt(o.height);
+  o_sigma0_ = o.sigma0;
   t_c_ = o.height / scene.material.wave_speed();
 
   std::vector<std::pair<double, int>> ligament;         // (r, particle)
@@ -54,6 +55,39 @@ SifSampler::SifSampler(const Scene& scene, const InitialState& init) {
         f.upper = int(add(i));
     }
     if (f.upper >= 0) faces_.push_back(f);
+  }
+  // The alternating-mode fits (see the header): particles within 4Δx, faces up to 6 behind.
+  {
+    const double dx = scene.min_spacing();
+    std::map<int, std::size_t> at;
+    for (std::size_t k = 0; k < particles_.size(); ++k) at.emplace(particles_[k], k);
+    auto slot_of = [&](int i) {
+      auto it = at.find(i);
+      if (it == at.end()) it = at.emplace(i, add(i)).first;
+      return it->second;
+    };
+    for (std::size_t i = 0; i < init.size(); ++i) {
+      const double px = init.x[i] - o.tip[0], py = init.y[i] - o.tip[1];
+      const double along = px * ax + py * ay, across = px * ux + py * uy;
+      const double r = std::hypot(px, py);
+      if (r <= tol || r > 4 * dx + tol) continue;
+      if (std::abs(across) <= tol && along < 0) continue;  // a face: σ_nn prescribed
+      AltPoint p;
+      p.k = slot_of(int(i));
+      p.rho = r / dx;
+      p.theta = std::atan2(body_side_ * across, along);
+      p.parity = std::lround(along / dx) % 2 ? -1.0 : 1.0;
+      alt_stress_.push_back(p);
+    }
+    for (const auto& [key, ps] : behind) {
+      if (alt_faces_.size() == 6) break;
+      Face f;
+      for (int i : ps) {
+        const int face = init.face.empty() ? 0 : init.face[i];
+        (face < 0 ? f.lower : f.upper) = int(slot_of(i));
+      }
+      if (f.upper >= 0) alt_faces_.push_back(f);
+    }
   }
   // The J-integral domain: every cell with a vertex where q > 0.
   ahead_x_ = ax;
@@ -157,6 +191,44 @@ SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride, doub
   if (op.size() % 2 && op.size() > 1) op.pop_back();
   s.tip_mode_stress = odd_even(st);
   s.tip_mode_opening = odd_even(op);
+  {
+    // Terms 1, 3, 5, 6 (terms 2 and 4 have no σ_nn: σ_xx = const, σ_xx ∝ x).
+    constexpr int TERMS[4] = {1, 3, 5, 6};
+    std::vector<std::vector<double>> basis(4);
+    std::vector<double> parity, f;
+    for (const AltPoint& p : alt_stress_) {
+      for (int t = 0; t < 4; ++t) basis[std::size_t(t)].push_back(williams_normal_stress(TERMS[t], p.rho, p.theta));
+      parity.push_back(p.parity);
+      f.push_back(value(p.k, sig));
+    }
+    if (f.size() > 6) {
+      const auto c = fit_alternating(basis, parity, f);
+      const double near = c[1];  // term 1 at r = Δx ahead: K/√(2πΔx)
+      s.near_tip_stress = near / o_sigma0_;
+      s.tip_alt_stress = near != 0 ? std::abs(c[0]) / std::abs(near) : 0.0;
+    }
+    std::vector<std::vector<double>> fb(3);
+    std::vector<double> fp, fo;
+    for (std::size_t j = 0; j < alt_faces_.size(); ++j) {
+      const Face& q = alt_faces_[j];
+      const double rho = double(j + 1), vu = value(std::size_t(q.upper), vel);
+      fo.push_back(q.lower >= 0 ? vu - value(std::size_t(q.lower), vel) : -2 * body_side_ * vu);
+      fb[0].push_back(std::sqrt(rho));
+      fb[1].push_back(rho * std::sqrt(rho));
+      fb[2].push_back(rho * rho * std::sqrt(rho));
+      fp.push_back(j % 2 ? 1.0 : -1.0);  // (−1)^j, j = 1 at the first face position
+    }
+    if (fo.size() > 4) {
+      const auto c = fit_alternating(fb, fp, fo);
+      double rms = 0;
+      for (std::size_t j = 0; j < fo.size(); ++j) {
+        const double sm = c[1] * fb[0][j] + c[2] * fb[1][j] + c[3] * fb[2][j];
+        rms += sm * sm;
+      }
+      rms = std::sqrt(rms / double(fo.size()));
+      s.tip_alt_opening = rms > 0 ? std::abs(c[0]) / rms : 0.0;
+    }
+  }
   s.opening_velocity = op.empty() ? 0.0 : op.front();
 
   // Dynamic J integral, domain form (see the header). Fields per vertex: v (0, 1),
@@ -220,6 +292,48 @@ SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride, doub
   s.k_j = (J < 0 ? -1.0 : 1.0) * std::sqrt(std::abs(J) * e_prime_);
   s.k_j_normalised = s.k_j / scale_;
   return s;
+}
+
+std::vector<double> fit_alternating(const std::vector<std::vector<double>>& basis,
+                                    const std::vector<double>& parity, const std::vector<double>& f) {
+  // Columns: parity first, then the basis; normal equations M c = b.
+  const std::size_t m = basis.size() + 1, n = f.size();
+  auto col = [&](std::size_t a, std::size_t i) { return a == 0 ? parity[i] : basis[a - 1][i]; };
+  std::vector<double> M(m * m, 0.0), b(m, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t a = 0; a < m; ++a) {
+      b[a] += col(a, i) * f[i];
+      for (std::size_t c = 0; c < m; ++c) M[a * m + c] += col(a, i) * col(c, i);
+    }
+  for (std::size_t p = 0; p < m; ++p) {
+    std::size_t best = p;
+    for (std::size_t r = p + 1; r < m; ++r)
+      if (std::abs(M[r * m + p]) > std::abs(M[best * m + p])) best = r;
+    if (!(std::abs(M[best * m + p]) > 1e-300)) return std::vector<double>(m, 0.0);
+    if (best != p) {
+      for (std::size_t c = 0; c < m; ++c) std::swap(M[p * m + c], M[best * m + c]);
+      std::swap(b[p], b[best]);
+    }
+    for (std::size_t r = p + 1; r < m; ++r) {
+      const double q = M[r * m + p] / M[p * m + p];
+      for (std::size_t c = p; c < m; ++c) M[r * m + c] -= q * M[p * m + c];
+      b[r] -= q * b[p];
+    }
+  }
+  std::vector<double> x(m, 0.0);
+  for (std::size_t p = m; p-- > 0;) {
+    double t = b[p];
+    for (std::size_t c = p + 1; c < m; ++c) t -= M[p * m + c] * x[c];
+    x[p] = t / M[p * m + p];
+  }
+  return x;
+}
+
+double williams_normal_stress(int n, double rho, double theta) {
+  // σ_yy of term n: (n/2) r^{n/2−1} [(2 − n/2 − (−1)^n) cos((n/2 − 1)θ) + (n/2 − 1) cos((n/2 − 3)θ)]
+  const double h = 0.5 * n, sign = n % 2 ? -1.0 : 1.0;
+  return h * std::pow(rho, h - 1) *
+         ((2 - h - sign) * std::cos((h - 1) * theta) + (h - 1) * std::cos((h - 3) * theta));
 }
 
 double freund_normalised(double t_over_tc, double nu) {

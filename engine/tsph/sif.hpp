@@ -6,6 +6,16 @@
 // Tip mode: the odd–even component of σ_nn over the first four ligament particles ahead of the
 // tip, and of the face opening velocity over the first four face positions behind it, each
 // relative to the mean magnitude there.
+// Alternating tip mode, separated from the singular profile (least squares, lattice columns
+// c = round(along/Δx) from the tip, Δx the smallest spacing):
+//   stress: σ_nn at the real particles within 4Δx of the tip (not the tip, not the faces, where
+//   σ_nn is prescribed) fitted by the terms n = 1, 3, 5, 6 of the Williams expansion of mode I
+//   (terms 2 and 4 have no σ_nn), Σ a_n r^{n/2−1} f_n(θ), plus A (−1)^c; tip_alt_stress =
+//   A / σ_near, σ_near = K/√(2πΔx) the singular term's σ_nn at r = Δx ahead (the near-tip stress).
+//   opening: the face opening velocity at the first six face positions behind the tip (r = jΔx)
+//   fitted by b1 √r + b3 r^{3/2} + b5 r^{5/2} (the powers of the face displacement of the
+//   Williams expansion) plus A (−1)^j; tip_alt_opening = A / (RMS of the smooth part).
+//   A smooth field of those forms gives 0 to round-off (tests/test_tip_mode.cpp).
 // Domain integral (beyond the paper): the dynamic J integral of a stationary crack in its domain
 // form (Moran & Shih 1987) over the virtual cells (the triangles of the real particles, which
 // never cross a crack), with the weight q = 1 within window[0] of the tip, falling linearly to 0
@@ -36,7 +46,18 @@ struct SifSample {
   double tip_mode_opening = 0;  // odd–even amplitude / mean |opening velocity|, faces behind
   double k_j = 0;               // K from the domain J integral (Pa√m)
   double k_j_normalised = 0;    // K_J/(σ0√H)
+  double tip_alt_stress = 0;    // alternating σ_nn amplitude / near-tip σ_nn (Williams fit)
+  double tip_alt_opening = 0;   // alternating opening-velocity amplitude / smooth RMS
+  double near_tip_stress = 0;   // σ_near/σ0: the singular term's σ_nn at r = Δx ahead
 };
+
+/// Least-squares amplitude of the alternating part of `f` over `basis` (smooth columns) plus
+/// `parity` (±1): returns {A, coefficients of the smooth columns}. Normal equations, partial
+/// pivoting; all zeros when singular.
+std::vector<double> fit_alternating(const std::vector<std::vector<double>>& basis,
+                                    const std::vector<double>& parity, const std::vector<double>& f);
+/// Mode-I Williams term n (n ≥ 1) of σ_yy in the tip frame at (ρ = r/Δx, θ), with a_n = 1.
+double williams_normal_stress(int n, double rho, double theta);
 
 class SifSampler {
  public:
@@ -71,12 +92,19 @@ class SifSampler {
     double q[3];         // domain weight at the vertices
   };
   std::vector<Cell> cells_;
+  struct AltPoint {
+    std::size_t k;       // position in particles_
+    double rho, theta;   // r/Δx, angle from `ahead` (towards the body on a one-sided face)
+    double parity;       // (−1)^column
+  };
+  std::vector<AltPoint> alt_stress_;
+  std::vector<Face> alt_faces_;  // the first six face positions behind the tip
   std::vector<double> prev_v_;  // velocities (x, y) per particle at prev_t_
   double prev_t_ = std::numeric_limits<double>::quiet_NaN();
   double ahead_x_ = 1, ahead_y_ = 0, density_ = 0, e_prime_ = 0, j_factor_ = 1;
   int normal_stress_ = 1, normal_axis_ = 1;
   double body_side_ = 1;  // one-sided faces: +1 when the body lies on the +n side
-  double scale_ = 1, t_c_ = 1;
+  double scale_ = 1, t_c_ = 1, o_sigma0_ = 1;
 };
 
 /// Freund's K(t)/(σ0√H) for a step load σ0 on a semi-infinite crack (method.md §9), t in t_c.
