@@ -757,6 +757,44 @@ SifOptions parse_sif(const TableReader& root, int dim) {
   return o;
 }
 
+TipFilterOptions parse_tip_filter(const TableReader& root, int dim,
+                                  const std::vector<Crack>& cracks, const SifOptions& sif) {
+  TipFilterOptions o;
+  if (!root.has("tip_filter")) return o;
+  const TableReader r(root.context(), root.subtable("tip_filter"), "tip_filter",
+                      {"tip_m", "radius_spacings", "every", "strength", "fields"});
+  if (dim != 2) r.fail("radius_spacings", "the tip filter needs a 2D (rectangle) scene");
+  o.enabled = true;
+  if (r.has("tip_m")) {
+    const auto t = r.numbers("tip_m", 2, " ([x, y])");
+    o.tips.push_back({t[0], t[1]});
+  } else if (!cracks.empty()) {
+    for (const auto& k : cracks) o.tips.push_back(k.tip);
+  } else if (sif.enabled) {
+    o.tips.push_back(sif.tip);
+  } else {
+    r.fail("tip_m", "missing; with no [[crack]] and no [sif] table the filter needs its centre");
+  }
+  o.radius_spacings = r.number("radius_spacings", 3.0);
+  if (!(o.radius_spacings > 0 && o.radius_spacings <= 100))
+    r.fail("radius_spacings", "must be in (0, 100], got " + fmt(o.radius_spacings));
+  const std::int64_t every = r.integer("every", 1);
+  if (every < 1 || every > std::numeric_limits<int>::max())
+    r.fail("every", "must be a number of steps >= 1, got " + std::to_string(every));
+  o.every = int(every);
+  o.strength = r.number("strength", 1.0);
+  if (!(o.strength > 0 && o.strength <= 1))
+    r.fail("strength", "must be in (0, 1], got " + fmt(o.strength));
+  const std::string fields = r.string("fields", "velocity");
+  if (fields == "velocity" || fields == "stress" || fields == "both") {
+    o.velocity = fields != "stress";
+    o.stress = fields != "velocity";
+  } else {
+    r.fail("fields", "must be \"velocity\", \"stress\" or \"both\", got " + quoted(fields));
+  }
+  return o;
+}
+
 AnalyticReference parse_reference(const TableReader& root, const std::vector<Probe>& probes,
                                   const SifOptions& sif) {
   AnalyticReference ref;
@@ -862,7 +900,7 @@ Scene parse_document(const toml::table& doc, const std::string& name) {
   const TableReader root(
       c, doc, "",
       {"title", "effects", "allow_unstable", "precision", "material", "particles", "kernel", "time", "initial",
-       "boundary", "probe", "virtual", "crack", "sif", "output", "reference"});
+       "boundary", "probe", "virtual", "crack", "sif", "tip_filter", "output", "reference"});
   Scene s;
   s.file = name;
   s.title = root.string("title", "");
@@ -886,6 +924,7 @@ Scene parse_document(const toml::table& doc, const std::string& name) {
   s.virtuals = parse_virtual(root);
   s.cracks = parse_cracks(root, s.dim());
   s.sif = parse_sif(root, s.dim());
+  s.tip_filter = parse_tip_filter(root, s.dim(), s.cracks, s.sif);
   s.output = parse_output(root);
   s.reference = parse_reference(root, s.probes, s.sif);
   return s;

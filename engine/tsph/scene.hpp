@@ -88,6 +88,20 @@
 //   sigma0_Pa = 500e6                         load σ0, for K/(σ0√H)
 //   height_m = 2.0                            H, for K/(σ0√H) and t_c = H/c_d
 //
+//   [tip_filter]                              [none] low-pass filter of the real fields near crack
+//                                             tips, against the odd–even tip mode (method.md §9):
+//                                             every `every` steps, real particles within the radius
+//                                             get f ← f + α(r)(f̃ − f), f̃ the linear-exact value of
+//                                             the cell-vertex averages (real → virtual → real, the
+//                                             1-2-1 filter on a line: it removes the period-2Δx
+//                                             component and keeps linear fields), α(r) = strength ·
+//                                             ½(1 + cos πr/R); prescribed components are left alone
+//   tip_m = [x, y]                            [every [[crack]] tip, else sif.tip_m] the centre
+//   radius_spacings = 3                       [3] R in units of the smallest spacing, in (0, 100]
+//   every = 1                                 [1] steps between applications
+//   strength = 1.0                            [1] α at the tip, in (0, 1]
+//   fields = "velocity"                       ["velocity"] "velocity", "stress" or "both"
+//
 //   [output]
 //   probe_every = 1                           [1] steps between probe samples (0: never)
 //   energy_every = 1                          [1] steps between energy samples (0: never)
@@ -228,6 +242,16 @@ struct SifOptions {
   double height = 1;
 };
 
+/// The tip filter (method.md §9, the tip mode); see the doc comment above.
+struct TipFilterOptions {
+  bool enabled = false;
+  std::vector<std::array<double, 2>> tips;  // resolved centres
+  double radius_spacings = 3;
+  int every = 1;
+  double strength = 1;
+  bool velocity = true, stress = false;
+};
+
 struct OutputOptions {
   int probe_every = 1;
   int energy_every = 1;
@@ -267,6 +291,7 @@ struct Scene {
   VirtualOptions virtuals;
   std::vector<Crack> cracks;
   SifOptions sif;
+  TipFilterOptions tip_filter;
   OutputOptions output;
   Effects effects;
   bool allow_unstable = false;

@@ -20,6 +20,7 @@
 #include "tsph/particle_set.hpp"
 #include "tsph/scene.hpp"
 #include "tsph/taylor_step.hpp"
+#include "tsph/tip_filter.hpp"
 
 namespace tsph {
 
@@ -87,6 +88,7 @@ class Solver {
     upload(init);
     update_geometry();
     update_weights();
+    plan_tip_filter(scene, init);
   }
 
   // ---- state ------------------------------------------------------------------------------
@@ -112,6 +114,7 @@ class Solver {
     update_prescribed(t_half, t_full);
     step1();
     step2();
+    filter_tip();
     if constexpr (Effects::moving_particles) {
       update_geometry();
       update_weights();
@@ -591,6 +594,36 @@ class Solver {
                      " neighbours): raise kernel.support_ratio or check the particle layout");
   }
 
+  /// The scene's tip filter ([tip_filter], method.md §9): targets, weights and the components
+  /// it must leave alone, from the reference positions and the boundary prescriptions.
+  void plan_tip_filter(const Scene& scene, const InitialState& init) {
+    const TipFilterOptions& o = scene.tip_filter;
+    if (!o.enabled || Dim != 2) return;
+    const auto keep_bits = [&](int i) {
+      const int c = init.combination[std::size_t(i)];
+      int bits = 0;
+      if (c < 0) return bits;
+      for (int q = 0; q < COMPONENTS; ++q) {
+        if (!ComponentField<Dim>::in_dim(q) || !(combos_[std::size_t(c)].mask & (1 << q))) continue;
+        const int f = ComponentField<Dim>::index(q);
+        bits |= 1 << (ComponentField<Dim>::is_velocity(q) ? f : Dim + f);
+      }
+      return bits;
+    };
+    tip_filter_ = TipFilter<Dim, Scalar, Mem>::plan(
+        o.tips, o.radius_spacings * scene.min_spacing(), o.strength, o.every, o.velocity,
+        o.stress, init.x, init.y, virt_.size(), keep_bits);
+  }
+
+  /// One application of the tip filter every tip_filter.every steps; nothing without one.
+  void filter_tip() {
+    if (!tip_filter_.enabled() || (step_ + 1) % tip_filter_.every != 0) return;
+    if (tip_filter_.cell_mean.extent(0) != virt_.size())  // re-triangulated
+      tip_filter_.cell_mean = Kokkos::View<Scalar**, Mem>("tsph::tip_filter::cell_mean",
+                                                          virt_.size(), Dim + NS);
+    tip_filter_.apply(exec_, real_.velocities(), real_.stresses(), cells_, to_real_);
+  }
+
   /// Step 1: real at tⁿ → virtual at t^{n+½} (method.md §4).
   void step1() {
     const auto rv = real_.velocities();
@@ -777,6 +810,7 @@ class Solver {
   Kokkos::View<int*, Mem> incident_offsets_, incident_;
   Kokkos::View<int*, Mem> real_face_, real_crack_, virtual_face_, virtual_crack_;
   PairWeights<Dim, Scalar, Mem> to_virtual_, to_real_;
+  TipFilter<Dim, Scalar, Mem> tip_filter_;
   std::vector<BoundaryCombination> combos_;
   Kokkos::View<int*, Mem> mask_, traction_;
   Kokkos::View<Scalar* [COMPONENTS], Mem> at_half_, at_full_;

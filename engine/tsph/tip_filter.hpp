@@ -1,0 +1,135 @@
+#pragma once
+// The tip filter (method.md §9, the odd–even tip mode; scene key [tip_filter]): a low-pass filter
+// of the real fields within a few spacings of a crack tip.
+//
+// For a target real particle I and a field f: f̃_I = Σ_K a_IK f̄_K, with f̄_K the vertex average
+// of virtual cell K (the linear-exact value at its centroid, §3) and a_IK the step-2 value
+// weights (the FPM value at x_I, linear-exact, crack visibility included). On a line this is the
+// 1-2-1 filter (f_{i−1} + 2f_i + f_{i+1})/4: it removes the period-2Δx component exactly and
+// keeps linear fields. The update f_I ← f_I + α_I (f̃_I − f_I) with α_I = strength·½(1 + cos πr/R)
+// fades to nothing at the filter radius R. Components a boundary prescribes are left alone.
+//
+// Gather, not scatter: one pass writes the cell averages, a second reads only those and writes
+// each target's own fields, so the result is the same bits on any number of threads.
+#include <Kokkos_Core.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <array>
+#include <vector>
+
+#include "tsph/pair_weights.hpp"
+
+namespace tsph {
+
+/// Blend weight of the tip filter at distance r from the tip (0 outside the radius); host, once.
+inline double tip_filter_weight(double r, double radius, double strength) {
+  if (!(r < radius)) return 0;
+  return strength * 0.5 * (1 + std::cos(M_PI * r / radius));
+}
+
+template <int Dim, class Scalar, class MemorySpace>
+struct TipFilter {
+  static constexpr int NS = Dim == 1 ? 1 : 3;
+  static constexpr int FIELDS = Dim + NS;  // velocity (Dim), stress (Voigt)
+  Kokkos::View<int*, MemorySpace> target;      // real particles within the radius
+  Kokkos::View<Scalar*, MemorySpace> alpha;    // their blend weights
+  Kokkos::View<int*, MemorySpace> keep;        // bit f set: field f is prescribed, leave it
+  Kokkos::View<Scalar**, MemorySpace> cell_mean;  // per virtual cell and field
+  int every = 0;                               // 0: off
+  int first_field = 0, last_field = 0;         // the filtered fields [first, last)
+
+  bool enabled() const { return every > 0 && target.extent(0) > 0; }
+
+  /// Plans the filter from the reference positions: `keep_bits(i)` is the mask of the fields of
+  /// real particle i that a boundary prescribes (bit d: velocity d; bit Dim + c: stress c).
+  template <class KeepBits>
+  static TipFilter plan(const std::vector<std::array<double, 2>>& tips, double radius,
+                        double strength, int every, bool velocity, bool stress,
+                        const std::vector<double>& x, const std::vector<double>& y,
+                        std::size_t n_cells, const KeepBits& keep_bits) {
+    TipFilter f;
+    std::vector<int> idx;
+    std::vector<Scalar> a;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      double best = 0;
+      for (const auto& t : tips) {
+        const double w =
+            tip_filter_weight(std::hypot(x[i] - t[0], y[i] - t[1]), radius, strength);
+        best = w > best ? w : best;
+      }
+      if (best > 0) {
+        idx.push_back(int(i));
+        a.push_back(Scalar(best));
+      }
+    }
+    f.target = Kokkos::View<int*, MemorySpace>("tsph::tip_filter::target", idx.size());
+    f.alpha = Kokkos::View<Scalar*, MemorySpace>("tsph::tip_filter::alpha", idx.size());
+    f.keep = Kokkos::View<int*, MemorySpace>("tsph::tip_filter::keep", idx.size());
+    auto ht = Kokkos::create_mirror_view(f.target);
+    auto ha = Kokkos::create_mirror_view(f.alpha);
+    auto hk = Kokkos::create_mirror_view(f.keep);
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      ht(k) = idx[k];
+      ha(k) = a[k];
+      hk(k) = keep_bits(idx[k]);
+    }
+    Kokkos::deep_copy(f.target, ht);
+    Kokkos::deep_copy(f.alpha, ha);
+    Kokkos::deep_copy(f.keep, hk);
+    f.cell_mean = Kokkos::View<Scalar**, MemorySpace>("tsph::tip_filter::cell_mean", n_cells, FIELDS);
+    f.every = every;
+    f.first_field = velocity ? 0 : Dim;
+    f.last_field = stress ? FIELDS : Dim;
+    return f;
+  }
+
+  /// One application to the real fields `v`, `s`, with the virtual cells `cells` and the step-2
+  /// weights `to_real` (real targets, virtual sources).
+  template <class ExecSpace, class Cells>
+  void apply(const ExecSpace& exec, const Kokkos::Array<Kokkos::View<Scalar*, MemorySpace>, Dim>& v,
+             const Kokkos::Array<Kokkos::View<Scalar*, MemorySpace>, NS>& s, const Cells& cells,
+             const PairWeights<Dim, Scalar, MemorySpace>& to_real) const {
+    Kokkos::Profiling::pushRegion("tsph::tip_filter");
+    constexpr int CORNERS = Dim + 1;
+    const auto mean = cell_mean;
+    const int f0 = first_field, f1 = last_field;
+    Kokkos::parallel_for(
+        "tsph::tip_filter::cell_mean", Kokkos::RangePolicy<ExecSpace>(exec, 0, mean.extent(0)),
+        KOKKOS_LAMBDA(const int c) {
+          for (int f = f0; f < f1; ++f) {
+            Scalar m = 0;
+            for (int q = 0; q < CORNERS; ++q) {
+              const int j = cells(c, q);
+              m += f < Dim ? v[f](j) : s[f - Dim](j);
+            }
+            mean(c, f) = m / CORNERS;
+          }
+        });
+    const auto tgt = target;
+    const auto al = alpha;
+    const auto kp = keep;
+    const auto off = to_real.list.offsets;
+    const auto nb = to_real.list.indices;
+    const auto wa = to_real.a;
+    Kokkos::parallel_for(
+        "tsph::tip_filter::blend", Kokkos::RangePolicy<ExecSpace>(exec, 0, tgt.extent(0)),
+        KOKKOS_LAMBDA(const int k) {
+          const int i = tgt(k);
+          for (int f = f0; f < f1; ++f) {
+            if (kp(k) & (1 << f)) continue;
+            Scalar low = 0;
+            for (std::int64_t p = off(i); p < off(i + 1); ++p) low += wa(p) * mean(nb(p), f);
+            const Scalar old = f < Dim ? v[f](i) : s[f - Dim](i);
+            const Scalar now = old + al(k) * (low - old);
+            if (f < Dim)
+              v[f](i) = now;
+            else
+              s[f - Dim](i) = now;
+          }
+        });
+    Kokkos::Profiling::popRegion();
+  }
+};
+
+}  // namespace tsph
