@@ -96,6 +96,16 @@ add_test(NAME unit_stability COMMAND unit_stability --kokkos-threads=1)
 set_tests_properties(unit_stability PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
 # END stab
 
+# BEGIN tip (owner: crack tip mode)
+# The odd–even crack-tip mode (method.md §9): the metric on synthetic fields, the tip filter on
+# the half model to 10 t_c (two runs of 445 steps), Serial against OpenMP bit for bit.
+add_executable(unit_tip_mode test_main.cpp test_tip_mode.cpp)
+target_link_libraries(unit_tip_mode PRIVATE tsph::engine GTest::gtest)
+target_compile_definitions(unit_tip_mode PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_test(NAME unit_tip_mode COMMAND unit_tip_mode --kokkos-threads=2)
+set_tests_properties(unit_tip_mode PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
+# END tip
+
 # BEGIN hostile (owner: hostile input)
 # libFuzzer target for the scene parser and validator, built by clang++ whatever compiler the
 # main build uses: its two host-only sources are compiled directly and linked with the same

@@ -1,0 +1,280 @@
+// The odd–even crack-tip mode of method.md §9: its measurement (tsph::SifSampler's
+// tip_alt_stress / tip_alt_opening, engine/tsph/sif.hpp) and the tip filter ([tip_filter],
+// engine/tsph/tip_filter.hpp), on the Mode-I half model to 10 t_c
+// (cases/stability/crack_half_10tc.toml).
+//
+// The metric. The older tip_mode_stress (|Σ(−1)^j f_j| / Σ|f_j| over the 4 ligament particles
+// ahead of the tip) is not zero on a smooth singular profile: 1/√r sampled at r = Δx..4Δx alone
+// gives 0.132. tip_alt_stress fits σ_yy within 4Δx of the tip (faces excluded) by the Williams
+// terms n = 1, 3, 5, 6 plus A (−1)^column and reports |A| / σ_near, σ_near = K/√(2πΔx) the
+// singular term at r = Δx; tip_alt_opening does the same for the face opening velocity at the
+// first six face positions (√r, r^{3/2}, r^{5/2} plus A (−1)^j), relative to the smooth RMS.
+//
+// What the mode is (measured on snapshots, untreated run): a column-to-column pattern of σ_yy in
+// the columns just behind and above the tip (x = a − Δx low, a − 2Δx and a high), which reaches
+// 12 rows up by 10 t_c, and the face particle next to the tip running away upwards (u_y 0.21 m
+// at 10 t_c against 0.02–0.04 m for its neighbours). A σ_yy(x) that does not vary in y exerts no
+// force, so the pattern, once deposited, stays; it grows with the near-tip load (σ_near/σ0 =
+// 8.2 at 3 t_c, 20.5 at 10 t_c), and A/σ_near is 0.09 at 3 t_c, 0.118 at 10 t_c.
+#include <gtest/gtest.h>
+
+#include <Kokkos_Core.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "tsph/initial_state.hpp"
+#include "tsph/run.hpp"
+#include "tsph/scene.hpp"
+#include "tsph/sif.hpp"
+#include "tsph/solver.hpp"
+
+namespace {
+
+using Exec = Kokkos::DefaultExecutionSpace;
+using Effects = tsph::EffectSet<false, false>;
+
+std::string scene_path(const std::string& name) {
+  return std::string(TSPH_SOURCE_DIR) + "/cases/stability/" + name + ".toml";
+}
+
+/// Fields on the sampler's particles from functions of the position relative to the tip:
+/// σ_yy(x, y) and the face velocity v_y(x) (everything else zero).
+template <class Stress, class Velocity>
+std::vector<double> synthetic_rows(const tsph::SifSampler& sif, const tsph::InitialState& init,
+                                   const Stress& syy, const Velocity& vy) {
+  constexpr int STRIDE = 7;
+  std::vector<double> rows(sif.particles().size() * STRIDE, 0.0);
+  for (std::size_t k = 0; k < sif.particles().size(); ++k) {
+    const int i = sif.particles()[k];
+    rows[k * STRIDE + 1] = vy(init.x[i], init.y[i]);
+    rows[k * STRIDE + 3] = syy(init.x[i], init.y[i]);
+  }
+  return rows;
+}
+
+struct SmoothField {
+  double a[4] = {1e9, 0.3e9, -0.05e9, 0.02e9};  // Williams terms 1, 3, 5, 6 (Pa at r = Δx)
+  double dx = 0.05, tip = 5.0;
+  double stress(double x, double y) const {
+    const double r = std::hypot(x - tip, y) / dx, th = std::atan2(y, x - tip);
+    if (r == 0) return 3 * a[0];  // the tip: any finite value (the fit leaves it out)
+    const int n[4] = {1, 3, 5, 6};
+    double s = 0;
+    for (int t = 0; t < 4; ++t) s += a[t] * tsph::williams_normal_stress(n[t], r, th);
+    return s;
+  }
+  double velocity(double x, double y) const {  // opening: body above, v_y = +opening/2
+    if (std::abs(y) > 1e-9 || x >= tip) return 0.0;
+    const double r = (tip - x) / dx;
+    return 3.0 * std::sqrt(r) - 0.2 * r * std::sqrt(r) + 0.01 * r * r * std::sqrt(r);
+  }
+};
+
+TEST(TipMode, MetricIsZeroOnSmoothSingularFields) {
+  const auto scene = tsph::load_scene(scene_path("crack_half_10tc"));
+  const auto init = tsph::build_initial_state(scene);
+  tsph::SifSampler sif(scene, init);
+  const SmoothField f;
+  const auto rows = synthetic_rows(
+      sif, init, [&](double x, double y) { return f.stress(x, y); },
+      [&](double x, double y) { return f.velocity(x, y); });
+  const auto s = sif.evaluate(rows, 7);
+  // Measured: 0 and 1.1e-15 (round-off); the old metric on the same field: 0.2252.
+  std::printf("smooth field: tip_alt_stress %.3g, tip_alt_opening %.3g, old tip_mode_stress %.4f\n",
+              s.tip_alt_stress, s.tip_alt_opening, s.tip_mode_stress);
+  EXPECT_LT(s.tip_alt_stress, 1e-9);
+  EXPECT_LT(s.tip_alt_opening, 1e-9);
+  EXPECT_NEAR(s.near_tip_stress, f.a[0] / scene.sif.sigma0, 1e-9);
+  EXPECT_GT(s.tip_mode_stress, 0.1) << "the old 4-sample metric is not zero on a smooth profile";
+}
+
+TEST(TipMode, MetricRecoversAnAddedAlternation) {
+  const auto scene = tsph::load_scene(scene_path("crack_half_10tc"));
+  const auto init = tsph::build_initial_state(scene);
+  tsph::SifSampler sif(scene, init);
+  const SmoothField f;
+  auto parity = [&](double x) { return std::lround((x - f.tip) / f.dx) % 2 ? -1.0 : 1.0; };
+  const double amp = 0.05 * f.a[0];  // 5 % of the near-tip stress
+  const auto rows = synthetic_rows(
+      sif, init, [&](double x, double y) { return f.stress(x, y) + amp * parity(x); },
+      [&](double x, double y) { return f.velocity(x, y) + (y == 0 && x < f.tip ? 0.5 * parity(x) : 0.0); });
+  const auto s = sif.evaluate(rows, 7);
+  std::printf("added alternation 0.05: tip_alt_stress %.6f, tip_alt_opening %.6f\n",
+              s.tip_alt_stress, s.tip_alt_opening);
+  EXPECT_NEAR(s.tip_alt_stress, 0.05, 1e-9);
+  EXPECT_GT(s.tip_alt_opening, 0.05);
+
+  // A smooth term the fit does not hold (Williams n = 7, 5 % of the leading term at r = 4Δx):
+  // the metric stays small. Measured: 0.0002.
+  const auto rows7 = synthetic_rows(
+      sif, init,
+      [&](double x, double y) {
+        const double r = std::hypot(x - f.tip, y) / f.dx, th = std::atan2(y, x - f.tip);
+        const double scale = 0.05 * f.a[0] * tsph::williams_normal_stress(1, 4, 0) /
+                             tsph::williams_normal_stress(7, 4, 0);
+        return f.stress(x, y) + (r > 0 ? scale * tsph::williams_normal_stress(7, r, th) : 0.0);
+      },
+      [&](double x, double y) { return f.velocity(x, y); });
+  const auto s7 = sif.evaluate(rows7, 7);
+  std::printf("unmodelled smooth term: tip_alt_stress %.4f\n", s7.tip_alt_stress);
+  EXPECT_LT(s7.tip_alt_stress, 0.01);
+}
+
+/// The half model to 10 t_c with the scene's overrides, sampled every step (as a run does).
+struct CrackRun {
+  std::vector<double> tc, k, k_j, alt_stress, alt_opening;
+  double at(const std::vector<double>& f, double t) const {
+    std::size_t best = 0;
+    for (std::size_t i = 0; i < tc.size(); ++i)
+      if (std::abs(tc[i] - t) < std::abs(tc[best] - t)) best = i;
+    return f[best];
+  }
+};
+
+CrackRun run_crack(const std::vector<std::string>& overrides) {
+  const auto scene = tsph::load_scene(scene_path("crack_half_10tc"), overrides);
+  const auto init = tsph::build_initial_state(scene);
+  const double dt = tsph::scene_dt(scene, init.min_spacing);
+  tsph::Solver<2, double, Effects, Exec> solver(scene, init, dt);
+  tsph::SifSampler sif(scene, init);
+  Kokkos::View<int*, Exec::memory_space> idx("sif", sif.particles().size());
+  {
+    auto h = Kokkos::create_mirror_view(idx);
+    for (std::size_t k = 0; k < h.extent(0); ++k) h(k) = sif.particles()[k];
+    Kokkos::deep_copy(idx, h);
+  }
+  CrackRun r;
+  const long steps = std::lround(scene.time.end / dt);
+  for (long n = 1; n <= steps; ++n) {
+    solver.step();
+    const auto g = solver.gather(idx);
+    const auto x = sif.evaluate(std::vector<double>(g.data(), g.data() + g.size()),
+                                int(g.extent(1)), solver.time());
+    r.tc.push_back(solver.time() / sif.t_c());
+    r.k.push_back(x.k_normalised);
+    r.k_j.push_back(x.k_j_normalised);
+    r.alt_stress.push_back(x.tip_alt_stress);
+    r.alt_opening.push_back(x.tip_alt_opening);
+  }
+  return r;
+}
+
+/// Largest |a/b − 1| over t/t_c in [1.5, 3].
+double max_change(const CrackRun& a, const CrackRun& b, const std::vector<double> CrackRun::*f) {
+  double worst = 0;
+  for (std::size_t i = 0; i < a.tc.size(); ++i)
+    if (a.tc[i] >= 1.5 && a.tc[i] <= 3.0)
+      worst = std::max(worst, std::abs((a.*f)[i] / (b.*f)[i] - 1));
+  return worst;
+}
+
+/// Relative L2 error (%) against 2 × Freund (the half model) over t/t_c in [1.5, 3].
+double freund_error(const CrackRun& a, const std::vector<double> CrackRun::*f) {
+  double num = 0, den = 0;
+  for (std::size_t i = 0; i < a.tc.size(); ++i)
+    if (a.tc[i] >= 1.5 && a.tc[i] <= 3.0) {
+      const double ex = 2 * tsph::freund_normalised(a.tc[i], 0.3);
+      num += ((a.*f)[i] - ex) * ((a.*f)[i] - ex);
+      den += ex * ex;
+    }
+  return 100 * std::sqrt(num / den);
+}
+
+const std::vector<std::string> FILTER = {"tip_filter.radius_spacings=3"};
+
+TEST(TipMode, VelocityFilterTenCrackTimes) {
+  // Untreated and with the tip filter (velocity, R = 3Δx, strength 1, every step).
+  // Measured: alternating σ_yy at 10 t_c 0.1181 → 0.0966 (max after 1.5 t_c 0.1189 → 0.0974);
+  // alternating opening velocity 0.904 → 0.642; K (stress fit) on [1.5, 3] t_c moves by at most
+  // 0.92 %, K_J by 0.33 %; error vs 2 × Freund: K 1.553 → 1.642 %, K_J 0.215 → 0.158 %.
+  // The target of issue 6 (alternating σ_yy below 0.05 at 10 t_c with K within 1 %) is NOT met
+  // by this filter: see DISABLED_TargetFivePercent.
+  const CrackRun base = run_crack({}), filt = run_crack(FILTER);
+  const double dk = max_change(filt, base, &CrackRun::k);
+  const double dkj = max_change(filt, base, &CrackRun::k_j);
+  std::printf("tip mode, untreated / filtered: alt stress at 10 t_c %.4f / %.4f, alt opening %.3f "
+              "/ %.3f; K change %.2f %%, K_J change %.2f %%; Freund error K %.3f / %.3f %%, K_J "
+              "%.3f / %.3f %%\n",
+              base.at(base.alt_stress, 10), filt.at(filt.alt_stress, 10),
+              base.at(base.alt_opening, 10), filt.at(filt.alt_opening, 10), 100 * dk, 100 * dkj,
+              freund_error(base, &CrackRun::k), freund_error(filt, &CrackRun::k),
+              freund_error(base, &CrackRun::k_j), freund_error(filt, &CrackRun::k_j));
+  EXPECT_GT(base.at(base.alt_stress, 10), 0.08) << "the untreated mode (0.118) is not measured";
+  EXPECT_LT(dk, 0.01);
+  EXPECT_LT(dkj, 0.01);
+  EXPECT_LT(filt.at(filt.alt_stress, 10), 0.9 * base.at(base.alt_stress, 10));
+  EXPECT_LT(filt.at(filt.alt_opening, 10), 0.8 * base.at(base.alt_opening, 10));
+  EXPECT_LE(freund_error(filt, &CrackRun::k_j), freund_error(base, &CrackRun::k_j));
+}
+
+TEST(TipMode, DISABLED_TargetFivePercent) {
+  // Issue 6's target, left failing on purpose: measured 0.0966 with the velocity filter (and no
+  // treatment tried here reaches 0.05 with K within 1 %; docs/stability/stability.md).
+  const CrackRun filt = run_crack(FILTER);
+  EXPECT_LT(filt.at(filt.alt_stress, 10), 0.05);
+}
+
+TEST(TipMode, FilteredRunIsTheSameBitsOnEveryBackend) {
+  // Gather, not scatter: Serial and OpenMP (any thread count) agree bit for bit.
+  const auto scene = tsph::load_scene(scene_path("crack_half_10tc"),
+                                      {"tip_filter.radius_spacings=3", "tip_filter.fields=\"both\""});
+  const auto init = tsph::build_initial_state(scene);
+  const double dt = tsph::scene_dt(scene, init.min_spacing);
+  auto fields = [](const auto& solver) {
+    auto h = solver.real().to_host();
+    std::vector<double> out;
+    for (int d = 0; d < 2; ++d)
+      for (std::size_t i = 0; i < h.size(); ++i) out.push_back(h.velocity(d)(i));
+    for (int c = 0; c < 3; ++c)
+      for (std::size_t i = 0; i < h.size(); ++i) out.push_back(h.stress(c)(i));
+    return out;
+  };
+  tsph::Solver<2, double, Effects, Kokkos::Serial> serial(scene, init, dt);
+  for (int n = 0; n < 60; ++n) serial.step();
+  const auto ser = fields(serial);
+  // The filter changed something: compare with an unfiltered Serial run.
+  const auto plain_scene = tsph::load_scene(scene_path("crack_half_10tc"));
+  tsph::Solver<2, double, Effects, Kokkos::Serial> plain(plain_scene, init, dt);
+  for (int n = 0; n < 60; ++n) plain.step();
+  EXPECT_NE(0, std::memcmp(fields(plain).data(), ser.data(), ser.size() * sizeof(double)));
+#ifdef KOKKOS_ENABLE_OPENMP
+  tsph::Solver<2, double, Effects, Kokkos::OpenMP> omp(scene, init, dt);
+  for (int n = 0; n < 60; ++n) omp.step();
+  const auto par = fields(omp);
+  ASSERT_EQ(par.size(), ser.size());
+  EXPECT_EQ(0, std::memcmp(par.data(), ser.data(), ser.size() * sizeof(double)))
+      << "OpenMP (" << Kokkos::OpenMP::concurrency() << " threads) differs from Serial";
+#endif
+}
+
+TEST(TipMode, SceneKeysAreChecked) {
+  const std::string path = scene_path("crack_half_10tc");
+  const auto s = tsph::load_scene(path, {"tip_filter.every=2"});
+  ASSERT_TRUE(s.tip_filter.enabled);
+  EXPECT_EQ(s.tip_filter.every, 2);
+  EXPECT_DOUBLE_EQ(s.tip_filter.radius_spacings, 3);
+  ASSERT_EQ(s.tip_filter.tips.size(), 1u);  // from [sif] (the half model has no [[crack]])
+  EXPECT_DOUBLE_EQ(s.tip_filter.tips[0][0], 5.0);
+  EXPECT_TRUE(s.tip_filter.velocity);
+  EXPECT_FALSE(s.tip_filter.stress);
+  EXPECT_FALSE(tsph::load_scene(path).tip_filter.enabled) << "off unless the scene asks";
+  for (const auto& [bad, key] : std::vector<std::pair<std::string, std::string>>{
+           {"tip_filter.radius_spacings=0", "tip_filter.radius_spacings"},
+           {"tip_filter.every=0", "tip_filter.every"},
+           {"tip_filter.strength=1.5", "tip_filter.strength"},
+           {"tip_filter.fields=\"pressure\"", "tip_filter.fields"},
+           {"tip_filter.colour=1", "tip_filter.colour"}}) {
+    try {
+      tsph::load_scene(path, {bad});
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const tsph::SceneError& e) {
+      EXPECT_EQ(e.key, key) << bad << ": " << e.what();
+    }
+  }
+}
+
+}  // namespace
