@@ -1,0 +1,141 @@
+#!/usr/bin/env python3
+"""Crack-tip mode study (method.md §9, issue 6): `bench/studies/tip_mode.py` (env TSPH_BUILD,
+output docs/stability/tip_mode.{csv,png}; about 20 s on 2 cores).
+
+Runs the Mode-I half model to 10 t_c (cases/stability/crack_half_10tc.toml) untreated and with
+the tip filters named in RUNS, and from their own output:
+- the time series of the alternating tip mode (sif.csv: tip_alt_stress, tip_alt_opening; the
+  older tip_mode_stress beside them) → tip_mode.csv, tip_mode.png (left, middle);
+- the change of K (stress fit) and K_J against the untreated run on [1.5, 3] t_c and their errors
+  against 2 × Freund (summary.json) → printed table;
+- the high-pass σ_yy − ½(left + right neighbour) near the tip at 10 t_c (the last snapshot):
+  where the mode lives → tip_mode.png (right).
+Needs /usr/bin/python3 with numpy, matplotlib and VTK (python3-vtk9).
+"""
+import csv
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BUILD = os.environ.get("TSPH_BUILD", os.path.join(ROOT, "build", "openmp"))
+ENGINE = os.path.join(BUILD, "engine", "tsph-engine")
+OUT = os.path.join(ROOT, "docs", "stability")
+SCENE = os.path.join(ROOT, "cases", "stability", "crack_half_10tc.toml")
+TIP, DX = (5.0, 0.0), 0.05
+
+RUNS = {
+    "untreated": [],
+    "velocity filter R=3Δx": ["tip_filter.radius_spacings=3"],
+    "velocity filter R=6Δx, strength 0.5": ["tip_filter.radius_spacings=6", "tip_filter.strength=0.5"],
+    "velocity+stress filter R=3Δx": ["tip_filter.radius_spacings=3", 'tip_filter.fields="both"'],
+}
+
+
+def read_vtp(path):
+    import vtk
+    from vtk.util.numpy_support import vtk_to_numpy
+    r = vtk.vtkXMLPolyDataReader()
+    r.SetFileName(path)
+    r.Update()
+    o = r.GetOutput()
+    pts = vtk_to_numpy(o.GetPoints().GetData())
+    return pts[:, 0], pts[:, 1], vtk_to_numpy(o.GetPointData().GetArray("stress_yy"))
+
+
+def highpass_map(snapshot):
+    """σ_yy − ½(left + right neighbour) near the tip (MPa): period-2Δx patterns along x stand out
+    (the smooth field's curvature is small except beside the tip)."""
+    x, y, s = read_vtp(snapshot)
+    ii, jj = np.rint(x / DX).astype(int), np.rint(y / DX).astype(int)
+    field = {(i, j): v for i, j, v in zip(ii, jj, s)}
+    i0 = int(round(TIP[0] / DX))
+    grid = np.full((12, 13), np.nan)
+    for j in range(12):
+        for k in range(13):
+            i = i0 - 6 + k
+            if (i, j) in field and (i - 1, j) in field and (i + 1, j) in field:
+                grid[j, k] = (field[(i, j)] - 0.5 * (field[(i - 1, j)] + field[(i + 1, j)])) / 1e6
+    return grid
+
+
+def main():
+    tmp = tempfile.mkdtemp(prefix="tsph-tip-")
+    series, rows, maps = {}, [], {}
+    for name, sets in RUNS.items():
+        out = os.path.join(tmp, str(len(series)))
+        cmd = [ENGINE, "run", SCENE, "--out", out]
+        for s in sets:
+            cmd += ["--set", s]
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                       env=dict(os.environ, OMP_PROC_BIND="false"))
+        with open(os.path.join(out, "sif.csv")) as f:
+            data = list(csv.DictReader(f))
+        series[name] = {k: np.array([float(r[k]) for r in data]) for k in data[0]}
+        summary = json.load(open(os.path.join(out, "summary.json")))
+        snaps = sorted(os.listdir(os.path.join(out, "snapshots")))
+        maps[name] = highpass_map(os.path.join(out, "snapshots", snaps[-1]))
+        rows.append((name, " ".join("--set " + s for s in sets), summary))
+    base = series["untreated"]
+    w = (base["t_over_tc"] >= 1.5) & (base["t_over_tc"] <= 3.0)
+
+    def at(s, key, t):
+        return s[key][np.argmin(np.abs(s["t_over_tc"] - t))]
+
+    print("| run | alt σ_yy 3 t_c / 10 t_c | alt opening 3 / 10 t_c | old tip_mode_stress 10 t_c | "
+          "max ΔK, ΔK_J on [1.5, 3] t_c | error vs Freund K / K_J |")
+    print("|---|---|---|---|---|---|")
+    for name, sets, summary in rows:
+        s = series[name]
+        dk = 100 * np.max(np.abs(s["K_normalised"][w] / base["K_normalised"][w] - 1))
+        dkj = 100 * np.max(np.abs(s["K_J_normalised"][w] / base["K_J_normalised"][w] - 1))
+        e = summary["errors"]
+        print(f"| {name} (`{sets or 'none'}`) | {at(s, 'tip_alt_stress', 3):.4f} / "
+              f"{at(s, 'tip_alt_stress', 10):.4f} | {at(s, 'tip_alt_opening', 3):.3f} / "
+              f"{at(s, 'tip_alt_opening', 10):.3f} | {at(s, 'tip_mode_stress', 10):.3f} | "
+              f"{dk:.2f} %, {dkj:.2f} % | {e['K_normalised']:.3f} % / {e['K_J_normalised']:.3f} % |")
+
+    os.makedirs(OUT, exist_ok=True)
+    with open(os.path.join(OUT, "tip_mode.csv"), "w", newline="") as f:
+        wr = csv.writer(f)
+        wr.writerow(["run", "t_over_tc", "K_normalised", "K_J_normalised", "tip_alt_stress",
+                     "tip_alt_opening", "tip_mode_stress", "near_tip_stress_normalised"])
+        for name, s in series.items():
+            for k in range(0, len(s["t_over_tc"]), 5):
+                wr.writerow([name] + [f"{s[c][k]:.6g}" for c in
+                                      ("t_over_tc", "K_normalised", "K_J_normalised",
+                                       "tip_alt_stress", "tip_alt_opening", "tip_mode_stress",
+                                       "near_tip_stress_normalised")])
+    fig, ax = plt.subplots(1, 3, figsize=(16, 4.5))
+    for name, s in series.items():
+        late = s["t_over_tc"] >= 1.2  # before, σ_near is too small for a ratio
+        ax[0].plot(s["t_over_tc"][late], s["tip_alt_stress"][late], label=name)
+        ax[1].plot(s["t_over_tc"][late], s["tip_alt_opening"][late], label=name)
+    ax[0].axhline(0.05, color="k", ls=":", label="target 0.05")
+    ax[0].set(xlabel="t / t_c", ylabel="|A| / σ_near", title="alternating σ_yy (Williams fit)",
+              ylim=(0, 0.3))
+    ax[1].set(xlabel="t / t_c", ylabel="|A| / RMS", title="alternating face opening velocity")
+    ax[0].legend(fontsize=7)
+    grid = maps["untreated"]
+    lim = np.nanpercentile(np.abs(grid), 95)
+    im = ax[2].imshow(grid, origin="lower", cmap="RdBu_r", vmin=-lim, vmax=lim,
+                      extent=(-6.5, 6.5, -0.5, 11.5))
+    ax[2].set(xlabel="column from the tip (Δx)", ylabel="row (Δx)",
+              title="untreated, 10 t_c: σ_yy − ½(left + right), MPa")
+    fig.colorbar(im, ax=ax[2])
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, "tip_mode.png"), dpi=110)
+    print("wrote", os.path.join(OUT, "tip_mode.csv"), os.path.join(OUT, "tip_mode.png"))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
