@@ -101,7 +101,9 @@ TEST(TipMode, MetricRecoversAnAddedAlternation) {
   const double amp = 0.05 * f.a[0];  // 5 % of the near-tip stress
   const auto rows = synthetic_rows(
       sif, init, [&](double x, double y) { return f.stress(x, y) + amp * parity(x); },
-      [&](double x, double y) { return f.velocity(x, y) + (y == 0 && x < f.tip ? 0.5 * parity(x) : 0.0); });
+      [&](double x, double y) {
+        return f.velocity(x, y) + (y == 0 && x < f.tip ? 0.5 * parity(x) : 0.0);
+      });
   const auto s = sif.evaluate(rows, 7);
   std::printf("added alternation 0.05: tip_alt_stress %.6f, tip_alt_opening %.6f\n",
               s.tip_alt_stress, s.tip_alt_opening);
@@ -196,13 +198,14 @@ TEST(TipMode, VelocityFilterTenCrackTimes) {
   const CrackRun base = run_crack({}), filt = run_crack(FILTER);
   const double dk = max_change(filt, base, &CrackRun::k);
   const double dkj = max_change(filt, base, &CrackRun::k_j);
-  std::printf("tip mode, untreated / filtered: alt stress at 10 t_c %.4f / %.4f, alt opening %.3f "
-              "/ %.3f; K change %.2f %%, K_J change %.2f %%; Freund error K %.3f / %.3f %%, K_J "
-              "%.3f / %.3f %%\n",
-              base.at(base.alt_stress, 10), filt.at(filt.alt_stress, 10),
-              base.at(base.alt_opening, 10), filt.at(filt.alt_opening, 10), 100 * dk, 100 * dkj,
-              freund_error(base, &CrackRun::k), freund_error(filt, &CrackRun::k),
-              freund_error(base, &CrackRun::k_j), freund_error(filt, &CrackRun::k_j));
+  std::printf(
+      "tip mode, untreated / filtered: alt stress at 10 t_c %.4f / %.4f, alt opening %.3f "
+      "/ %.3f; K change %.2f %%, K_J change %.2f %%; Freund error K %.3f / %.3f %%, K_J "
+      "%.3f / %.3f %%\n",
+      base.at(base.alt_stress, 10), filt.at(filt.alt_stress, 10), base.at(base.alt_opening, 10),
+      filt.at(filt.alt_opening, 10), 100 * dk, 100 * dkj, freund_error(base, &CrackRun::k),
+      freund_error(filt, &CrackRun::k), freund_error(base, &CrackRun::k_j),
+      freund_error(filt, &CrackRun::k_j));
   EXPECT_GT(base.at(base.alt_stress, 10), 0.08) << "the untreated mode (0.118) is not measured";
   EXPECT_LT(dk, 0.01);
   EXPECT_LT(dkj, 0.01);
@@ -220,8 +223,9 @@ TEST(TipMode, DISABLED_TargetFivePercent) {
 
 TEST(TipMode, FilteredRunIsTheSameBitsOnEveryBackend) {
   // Gather, not scatter: Serial and OpenMP (any thread count) agree bit for bit.
-  const auto scene = tsph::load_scene(scene_path("crack_half_10tc"),
-                                      {"tip_filter.radius_spacings=3", "tip_filter.fields=\"both\""});
+  const auto scene =
+      tsph::load_scene(scene_path("crack_half_10tc"),
+                       {"tip_filter.radius_spacings=3", "tip_filter.fields=\"both\""});
   const auto init = tsph::build_initial_state(scene);
   const double dt = tsph::scene_dt(scene, init.min_spacing);
   auto fields = [](const auto& solver) {

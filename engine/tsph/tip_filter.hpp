@@ -13,9 +13,9 @@
 // each target's own fields, so the result is the same bits on any number of threads.
 #include <Kokkos_Core.hpp>
 
+#include <array>
 #include <cmath>
 #include <cstdint>
-#include <array>
 #include <vector>
 
 #include "tsph/pair_weights.hpp"
@@ -31,13 +31,13 @@ inline double tip_filter_weight(double r, double radius, double strength) {
 template <int Dim, class Scalar, class MemorySpace>
 struct TipFilter {
   static constexpr int NS = Dim == 1 ? 1 : 3;
-  static constexpr int FIELDS = Dim + NS;  // velocity (Dim), stress (Voigt)
-  Kokkos::View<int*, MemorySpace> target;      // real particles within the radius
-  Kokkos::View<Scalar*, MemorySpace> alpha;    // their blend weights
-  Kokkos::View<int*, MemorySpace> keep;        // bit f set: field f is prescribed, leave it
+  static constexpr int FIELDS = Dim + NS;         // velocity (Dim), stress (Voigt)
+  Kokkos::View<int*, MemorySpace> target;         // real particles within the radius
+  Kokkos::View<Scalar*, MemorySpace> alpha;       // their blend weights
+  Kokkos::View<int*, MemorySpace> keep;           // bit f set: field f is prescribed, leave it
   Kokkos::View<Scalar**, MemorySpace> cell_mean;  // per virtual cell and field
-  int every = 0;                               // 0: off
-  int first_field = 0, last_field = 0;         // the filtered fields [first, last)
+  int every = 0;                                  // 0: off
+  int first_field = 0, last_field = 0;            // the filtered fields [first, last)
 
   bool enabled() const { return every > 0 && target.extent(0) > 0; }
 
@@ -54,8 +54,7 @@ struct TipFilter {
     for (std::size_t i = 0; i < x.size(); ++i) {
       double best = 0;
       for (const auto& t : tips) {
-        const double w =
-            tip_filter_weight(std::hypot(x[i] - t[0], y[i] - t[1]), radius, strength);
+        const double w = tip_filter_weight(std::hypot(x[i] - t[0], y[i] - t[1]), radius, strength);
         best = w > best ? w : best;
       }
       if (best > 0) {
@@ -77,7 +76,8 @@ struct TipFilter {
     Kokkos::deep_copy(f.target, ht);
     Kokkos::deep_copy(f.alpha, ha);
     Kokkos::deep_copy(f.keep, hk);
-    f.cell_mean = Kokkos::View<Scalar**, MemorySpace>("tsph::tip_filter::cell_mean", n_cells, FIELDS);
+    f.cell_mean =
+        Kokkos::View<Scalar**, MemorySpace>("tsph::tip_filter::cell_mean", n_cells, FIELDS);
     f.every = every;
     f.first_field = velocity ? 0 : Dim;
     f.last_field = stress ? FIELDS : Dim;
