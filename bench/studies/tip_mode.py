@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Crack-tip mode study (method.md §9, issue 6): `bench/studies/tip_mode.py` (env TSPH_BUILD,
-output docs/stability/tip_mode.{csv,png}; about 20 s on 2 cores).
+output docs/stability/tip_mode.{csv,png}; four 10 t_c runs, about 2 min on 2 cores).
 
 Runs the Mode-I half model to 10 t_c (cases/stability/crack_half_10tc.toml) untreated and with
 the tip filters named in RUNS, and from their own output:
