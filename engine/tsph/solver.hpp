@@ -22,6 +22,7 @@
 #include "tsph/particle_set.hpp"
 #include "tsph/scene.hpp"
 #include "tsph/taylor_step.hpp"
+#include "tsph/tip_filter.hpp"
 
 namespace tsph {
 
@@ -63,10 +64,10 @@ class Solver {
   Solver(const Scene& scene, const InitialState& init, double dt, ExecSpace exec = ExecSpace(),
          LoopStrategy strategy = LoopStrategy())
       : scene_(scene), exec_(exec), dt_(dt), strategy_(strategy) {
-    if (strategy.pairs != PairStrategy::Cached && !scene.cracks.empty())
+    if (strategy.pairs != PairStrategy::Cached && (!scene.cracks.empty() || scene.tip_filter.enabled))
       throw std::invalid_argument(std::string("Solver: pairs = ") + to_string(strategy.pairs) +
-                                  " does not support cracks (their visibility test is applied "
-                                  "when the weights are stored); use pairs = cached");
+                                  " does not support cracks or a tip filter (they read the "
+                                  "stored weights); use pairs = cached");
     if (strategy.pairs == PairStrategy::CellWalk && strategy.policy == LoopPolicy::Team)
       throw std::invalid_argument("Solver: the team policy splits a target's pair range over "
                                   "vector lanes; pairs = cell-walk has no pair range");
@@ -99,6 +100,7 @@ class Solver {
     upload(init);
     update_geometry();
     update_weights();
+    plan_tip_filter(scene, init);
   }
 
   // ---- state ------------------------------------------------------------------------------
@@ -125,6 +127,7 @@ class Solver {
     update_prescribed(t_half, t_full);
     step1();
     step2();
+    filter_tip();
     if constexpr (Effects::moving_particles) {
       update_geometry();
       update_weights();
@@ -656,6 +659,36 @@ class Solver {
         });
   }
 
+  /// The scene's tip filter ([tip_filter], method.md §9): targets, weights and the components
+  /// it must leave alone, from the reference positions and the boundary prescriptions.
+  void plan_tip_filter(const Scene& scene, const InitialState& init) {
+    const TipFilterOptions& o = scene.tip_filter;
+    if (!o.enabled || Dim != 2) return;
+    const auto keep_bits = [&](int i) {
+      const int c = init.combination[std::size_t(i)];
+      int bits = 0;
+      if (c < 0) return bits;
+      for (int q = 0; q < COMPONENTS; ++q) {
+        if (!ComponentField<Dim>::in_dim(q) || !(combos_[std::size_t(c)].mask & (1 << q))) continue;
+        const int f = ComponentField<Dim>::index(q);
+        bits |= 1 << (ComponentField<Dim>::is_velocity(q) ? f : Dim + f);
+      }
+      return bits;
+    };
+    tip_filter_ = TipFilter<Dim, Scalar, Mem>::plan(
+        o.tips, o.radius_spacings * scene.min_spacing(), o.strength, o.every, o.velocity,
+        o.stress, init.x, init.y, virt_.size(), keep_bits);
+  }
+
+  /// One application of the tip filter every tip_filter.every steps; nothing without one.
+  void filter_tip() {
+    if (!tip_filter_.enabled() || (step_ + 1) % tip_filter_.every != 0) return;
+    if (tip_filter_.cell_mean.extent(0) != virt_.size())  // re-triangulated
+      tip_filter_.cell_mean = Kokkos::View<Scalar**, Mem>("tsph::tip_filter::cell_mean",
+                                                          virt_.size(), Dim + NS);
+    tip_filter_.apply(exec_, real_.velocities(), real_.stresses(), cells_, to_real_);
+  }
+
   /// Step 1: real at tⁿ → virtual at t^{n+½} (method.md §4).
   void step1() {
     const auto rv = real_.velocities();
@@ -832,6 +865,7 @@ class Solver {
   Kokkos::View<int*, Mem> incident_offsets_, incident_;
   Kokkos::View<int*, Mem> real_face_, real_crack_, virtual_face_, virtual_crack_;
   PairWeights<Dim, Scalar, Mem> to_virtual_, to_real_;
+  TipFilter<Dim, Scalar, Mem> tip_filter_;
   std::vector<BoundaryCombination> combos_;
   Kokkos::View<int*, Mem> mask_, traction_;
   Kokkos::View<Scalar* [COMPONENTS], Mem> at_half_, at_full_;
