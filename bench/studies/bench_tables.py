@@ -160,7 +160,7 @@ def main():
     # --- the layout and loop-strategy knobs (one at a time from the default) -------------------
     ksizes = [n for n in sizes if n >= 10000] or sizes
     kn, k_cmd = run(os.path.join(bench, "bench_step"),
-                    f"Knobs2D/double/fixed/.*/N:({'|'.join(map(str, ksizes))})$", 2, reps,
+                    f"Knobs2D/double/fixed/.*/N:({'|'.join(map(str, ksizes))})/", 2, reps,
                     os.path.join(a.out, "knobs_t2.json"))
     def knob(kname, n):  # names may carry a "/manual_time" suffix
         for k, v in kn.items():
