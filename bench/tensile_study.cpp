@@ -8,14 +8,17 @@
 //     (1 % of |σ0|/(ρc), seed 11); rows: case, sign, scheme, t, min_distance (/Δx),
 //     stress_noise (rms |σ − σ0|/|σ0|), kinetic (J), kinetic_ratio (/ initial). --scale K runs
 //     K times the scene's end time.
-//   tsph_tensile_study disk SOURCE_DIR OUT.csv [--every N] [--no-free-edge] [--set key=value ...]
-//     cases/stability/spinning_disk.toml with the two-set engine, the outer ring made a
-//     traction-free edge by baseline::RadialFreeEdge after every step (--no-free-edge: none, the
-//     scene as the command line runs it); rows of DiskSample plus the
+//   tsph_tensile_study disk SOURCE_DIR OUT.csv [--every N] [--set key=value ...]
+//                      [--zero-edge | --radial-edge [--constrained] | --no-free-edge]
+//     cases/stability/spinning_disk.toml with the two-set engine, as the scene is written (its
+//     traction-free "outward" edge), or with the scene's boundary groups replaced: --zero-edge
+//     σ = 0 on the outer ring by boundary groups (baseline::add_zero_stress_edge); --radial-edge
+//     the outer ring made traction-free by baseline::RadialFreeEdge after every step
+//     (--constrained: with the §5.4 σ_tt correction); --no-free-edge: no group at all. Rows of
+//     DiskSample plus the
 //     relative drifts of angular momentum and total energy; a second file OUT_profile.csv with the
 //     time-mean polar stresses against the steady solution, over the samples from 5 % of the run
 //     on while max |σ| ≤ 2.5 σ_ref has held (the stable part of a run that goes unstable).
-//     --zero-edge: σ = 0 on the outer ring by boundary groups (baseline::add_zero_stress_edge).
 //     Exit status 3 when the run fails (blow-up, degenerate cell); the files are still written.
 #include <Kokkos_Core.hpp>
 
@@ -93,8 +96,10 @@ double worst_radius(const HostState<2>& h, double cx, double cy) {
 }
 
 int disk(const std::string& src, const std::string& path, int every,
-         const std::vector<std::string>& ov, bool free_edge, bool constrained, bool zero_edge) {
+         const std::vector<std::string>& ov, bool free_edge, bool constrained, bool zero_edge,
+         bool no_edge) {
   Scene scene = load_scene(src + "/cases/stability/spinning_disk.toml", ov);
+  if (zero_edge || free_edge || no_edge) scene.boundaries.clear();
   InitialState init = build_initial_state(scene);
   if (zero_edge) {
     add_zero_stress_edge(scene, init, disk_edge(scene, init));
@@ -122,6 +127,8 @@ int disk(const std::string& src, const std::string& path, int every,
   std::vector<double> mean_rr(init.size(), 0), mean_tt(init.size(), 0), mean_r(init.size(), 0);
   int n_mean = 0;
   double l0 = 0, e0 = 0, worst_l = 0, worst_e = 0, worst_rr = 0, worst_dis = 0, first_dis = 0;
+  double quarter_dis = 0, last_dis = 0, sum_centre = 0, last_dl = 0;
+  long n_centre = 0;
   std::string failure;
   long done = 0;
   for (long n = 0; n <= steps && failure.empty(); ++n) {
@@ -141,6 +148,13 @@ int disk(const std::string& src, const std::string& path, int every,
       worst_e = std::max(worst_e, std::abs(de));
       worst_rr = std::max(worst_rr, std::max(d.max_rr, d.max_tt));
       worst_dis = std::max(worst_dis, d.disorder);
+      if (4 * n <= steps) quarter_dis = d.disorder;
+      last_dis = d.disorder;
+      last_dl = dl;
+      if (n > 0) {
+        sum_centre += d.centre_rr;
+        ++n_centre;
+      }
       out << d.t << ',' << d.t * omega / (2 * M_PI) << ',' << d.angle << ',' << dl << ',' << de
           << ',' << k << ',' << e << ',' << d.max_rr << ',' << d.max_tt << ',' << d.centre_rr << ','
           << d.disorder << ',' << d.min_distance << ',' << worst_radius(h, cx, cy) << '\n';
@@ -180,10 +194,11 @@ int disk(const std::string& src, const std::string& path, int every,
       init.size(), done, steps, done * dt * omega / (2 * M_PI), dt, solver.retriangulations(),
       failure.empty() ? "" : ", FAILED: ", failure.c_str());
   std::printf(
-      "disk: max |ΔL/L0| %.3e  max |ΔE/E0| %.3e  max |σ|/σ_ref %.3f  disorder first %.3e "
-      "max %.3e  mean-stress L2 error (stable part) %.3f %%\n",
-      worst_l, worst_e, worst_rr, first_dis, worst_dis,
-      n_mean > 0 ? 100 * std::sqrt(e2 / x2) : NAN);
+      "disk: max |ΔL/L0| %.3e (final %+.3e)  max |ΔE/E0| %.3e  max |σ|/σ_ref %.3f  mean centre "
+      "σ_rr/σ_ref %.3f  disorder first %.3e quarter %.3e last %.3e max %.3e  mean-stress L2 "
+      "error (stable part) %.3f %%\n",
+      worst_l, last_dl, worst_e, worst_rr, n_centre > 0 ? sum_centre / n_centre : NAN, first_dis,
+      quarter_dis, last_dis, worst_dis, n_mean > 0 ? 100 * std::sqrt(e2 / x2) : NAN);
   return failure.empty() ? 0 : 3;
 }
 
@@ -199,15 +214,14 @@ int main(int argc, char** argv) {
   double scale = 1;
   int every = 50;
   std::vector<std::string> ov;
-  bool free_edge = true, constrained = false, zero_edge = false;
+  bool free_edge = false, constrained = false, zero_edge = false, no_edge = false;
   for (int i = 4; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--zero-edge") {
-      zero_edge = true;
-      continue;
-    }
-    if (a == "--no-free-edge" || a == "--constrained") {
-      free_edge = free_edge && a != "--no-free-edge";
+    if (a == "--zero-edge" || a == "--radial-edge" || a == "--no-free-edge" ||
+        a == "--constrained") {
+      zero_edge = zero_edge || a == "--zero-edge";
+      free_edge = free_edge || a == "--radial-edge";
+      no_edge = no_edge || a == "--no-free-edge";
       constrained = constrained || a == "--constrained";
       continue;
     }
@@ -221,7 +235,7 @@ int main(int argc, char** argv) {
       ov.push_back(argv[i]);
   }
   try {
-    if (mode == "disk") return disk(src, path, every, ov, free_edge, constrained, zero_edge);
+    if (mode == "disk") return disk(src, path, every, ov, free_edge, constrained, zero_edge, no_edge);
     std::ofstream out(path);
     out.precision(10);
     out << "case,sign,scheme,t,min_distance,stress_noise,kinetic,kinetic_ratio\n";

@@ -733,7 +733,7 @@ TEST(SceneErrors, ComponentNotInLineScene) {
 TEST(SceneErrors, TractionNormalNotAnAxis) {
   expect_error(replaced(PLATE_2D, "traction_normal = [0, 1]", "traction_normal = [0.6, 0.8]"),
                "boundary[0].traction_normal", "traction_normal",
-               "inclined traction edges are not supported yet");
+               "\"outward\" for an inclined or curved edge");
   expect_error(replaced(PLATE_2D, "traction_normal = [0, 1]", "traction_normal = [0, 2]"),
                "boundary[0].traction_normal", "traction_normal");
   expect_error(replaced(PLATE_2D, "traction_normal = [0, 1]", "traction_normal = [0]"),

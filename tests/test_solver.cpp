@@ -104,6 +104,41 @@ Scene plate_scene(tsph::FiChoice fi) {
   return s;
 }
 
+/// A jittered disk (rings) spinning at 2 rad/s with a perturbed stress, its outer ring a
+/// traction_normal = "outward" edge loaded with a ramped σ_nn and a constant σ_nt: every part of
+/// the turning (n, t) frame (§5.2 at t^{n+½}, the constrained σ_tt, §5.3 at t^{n+1}) is exercised.
+Scene disk_scene() {
+  Scene s;
+  s.material = {tsph::MaterialModel::PlaneStrain, 1e4, 0.3, 10};
+  s.particles.shape = tsph::ParticleShape::Disk;
+  s.particles.rings = 4;
+  s.particles.origin = {-1, -1};
+  s.particles.size = {2, 2};
+  s.particles.count = {9, 9};
+  s.particles.jitter = 0.2;
+  s.particles.seed = 5;
+  s.kernel = {2.0, tsph::FiChoice::LinearExact, true};
+  s.time.dt = 0.4 * 0.25 / s.material.wave_speed();
+  tsph::SpaceFunction vx, vy;
+  vx.kind = vy.kind = tsph::SpaceFunction::Kind::Linear;
+  vx.vector = {0, -2.0};
+  vy.vector = {2.0, 0};
+  s.initial[int(Component::VelocityX)] = vx;
+  s.initial[int(Component::VelocityY)] = vy;
+  s.initial[int(Component::StressXX)] = sine(3.0, 2.0, 1.0, 0.3);
+  s.initial[int(Component::StressXY)] = sine(1.5, -1.0, 2.0, 0.1);
+  tsph::BoundaryGroup rim;
+  rim.name = "rim";
+  rim.where.kind = tsph::Selector::Kind::Circle;
+  rim.where.a = {0, 0, 1, 0};
+  rim.traction = rim.outward = true;
+  rim.stress_nn.kind = TimeFunction::Kind::Table;
+  rim.stress_nn.table = {{0.0, 0.0}, {30 * s.time.dt, -4.0}};
+  rim.stress_nt = constant(0.5);
+  s.boundaries = {rim};
+  return s;
+}
+
 tsph::reference::RefState to_reference(const tsph::InitialState& init) {
   tsph::reference::RefState r;
   const std::size_t n = init.size();
@@ -217,6 +252,8 @@ TEST(ReferenceVsParallel, Bar1DFixed) { compare_with_reference<1, E<false, false
 TEST(ReferenceVsParallel, Bar1DMoving) { compare_with_reference<1, E<true, false>>(bar_scene(tsph::FiChoice::LinearExact)); }
 TEST(ReferenceVsParallel, Bar1DPaperFi) { compare_with_reference<1, E<true, false>>(bar_scene(tsph::FiChoice::Paper)); }
 TEST(ReferenceVsParallel, Plate2DFixed) { compare_with_reference<2, E<false, false>>(plate_scene(tsph::FiChoice::LinearExact)); }
+TEST(ReferenceVsParallel, DiskOutwardEdgeFixed) { compare_with_reference<2, E<false, false>>(disk_scene()); }
+TEST(ReferenceVsParallel, DiskOutwardEdgeMovingJaumann) { compare_with_reference<2, E<true, true>>(disk_scene()); }
 TEST(ReferenceVsParallel, Plate2DJaumann) { compare_with_reference<2, E<false, true>>(plate_scene(tsph::FiChoice::LinearExact)); }
 TEST(ReferenceVsParallel, Plate2DMoving) { compare_with_reference<2, E<true, false>>(plate_scene(tsph::FiChoice::LinearExact)); }
 TEST(ReferenceVsParallel, Plate2DMovingJaumann) { compare_with_reference<2, E<true, true>>(plate_scene(tsph::FiChoice::LinearExact)); }

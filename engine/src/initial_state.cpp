@@ -61,6 +61,26 @@ void disk_layout(const ParticleLayout& L, std::vector<double>& x, std::vector<do
 }
 // END tensile
 
+void boundary_neighbours(const Mesh& mesh, std::size_t n, std::vector<int>& prev,
+                         std::vector<int>& next, const std::string& file, const std::string& key) {
+  prev.assign(n, -1);
+  next.assign(n, -1);
+  std::vector<std::pair<int, int>> edges;
+  for (const auto& c : mesh.cells)
+    for (int q = 0; q < 3; ++q) edges.push_back({c[q], c[(q + 1) % 3]});
+  std::sort(edges.begin(), edges.end());
+  for (const auto& [a, b] : edges) {
+    if (std::binary_search(edges.begin(), edges.end(), std::make_pair(b, a))) continue;
+    if (next[a] >= 0 || prev[b] >= 0)
+      throw SceneError(file, 0, key,
+                       "the boundary of the cells pinches at particle " +
+                           std::to_string(next[a] >= 0 ? a : b) +
+                           " (two boundary edges leave it): its outward normal is undefined");
+    next[a] = b;
+    prev[b] = a;
+  }
+}
+
 InitialState build_initial_state(const Scene& scene) {
   InitialState s;
   s.dim = scene.dim();
@@ -180,6 +200,7 @@ InitialState build_initial_state(const Scene& scene) {
       BoundaryCombination bc;
       bc.groups = groups;
       std::array<int, COMPONENTS> owner{};  // the group that prescribed each component first
+      int outward_owner = -1;
       for (int g : groups) {
         const auto& grp = groups_all[g];
         for (const auto& [comp, f] : grp.prescribed) {
@@ -197,10 +218,32 @@ InitialState build_initial_state(const Scene& scene) {
           bc.f[k] = f;
           owner[k] = g;
         }
-        if (grp.traction) {
+        if (grp.outward) {
+          if (outward_owner >= 0 &&
+              !(bc.stress_nn == grp.stress_nn && bc.stress_nt == grp.stress_nt))
+            throw SceneError(scene.file, 0, "boundary." + grp.name,
+                             "prescribes stress_nn or stress_nt differently from group \"" +
+                                 groups_all[outward_owner].name + "\" at the particle (" +
+                                 std::to_string(s.x[i]) + ", " + std::to_string(s.y[i]) + ")");
+          outward_owner = g;
+          bc.stress_nn = grp.stress_nn;
+          bc.stress_nt = grp.stress_nt;
+        } else if (grp.traction) {
           const int axis = std::abs(grp.normal[0]) > 0.5 ? 0 : 1;
           bc.traction_axis = bc.traction_axis == -1 || bc.traction_axis == axis ? axis : -2;
         }
+      }
+      if (outward_owner >= 0) {
+        // The (n, t) frame turns, so no x/y stress component can be held with it.
+        const int stress_bits = (1 << int(Component::StressXX)) |
+                                (1 << int(Component::StressYY)) | (1 << int(Component::StressXY));
+        if (bc.traction_axis != -1 || (bc.mask & stress_bits))
+          throw SceneError(scene.file, 0, "boundary." + groups_all[outward_owner].name,
+                           "is a traction_normal = \"outward\" edge, and the particle (" +
+                               std::to_string(s.x[i]) + ", " + std::to_string(s.y[i]) +
+                               ") is also in a group prescribing stress_xx, stress_yy or stress_xy "
+                               "or an axis traction_normal");
+        bc.traction_axis = BoundaryCombination::OUTWARD;
       }
       if (bc.traction_axis == -2) bc.traction_axis = -1;  // corner of two traction edges
       it = index_of.emplace(groups, int(s.combinations.size())).first;
@@ -215,6 +258,32 @@ InitialState build_initial_state(const Scene& scene) {
     if (s.group_sizes[g] == 0)
       throw SceneError(scene.file, 0, "boundary." + scene.boundaries[g].name,
                        "selects no particle (check 'where' and its tolerance)");
+  // "outward" edges: each particle's neighbours along the boundary of the cells.
+  bool any_outward = false;
+  for (const auto& c : s.combinations)
+    any_outward = any_outward || c.traction_axis == BoundaryCombination::OUTWARD;
+  if (any_outward) {
+    std::vector<int> prev, next;
+    boundary_neighbours(s.mesh, n, prev, next, scene.file, "virtual");
+    s.edge_prev.assign(n, -1);
+    s.edge_next.assign(n, -1);
+    for (std::size_t i = 0; i < n; ++i) {
+      const int c = s.combination[i];
+      if (c < 0 || s.combinations[c].traction_axis != BoundaryCombination::OUTWARD) continue;
+      if (prev[i] < 0 || next[i] < 0) {
+        std::string name;
+        for (int g : s.combinations[c].groups)
+          if (groups_all[g].outward) name = groups_all[g].name;
+        throw SceneError(scene.file, 0, "boundary." + name,
+                         "is a traction_normal = \"outward\" edge, but its particle " +
+                             std::to_string(i) + " at (" + std::to_string(s.x[i]) + ", " +
+                             std::to_string(s.y[i]) +
+                             ") is not on the boundary of the cells (check 'where' and tol_m)");
+      }
+      s.edge_prev[i] = prev[i];
+      s.edge_next[i] = next[i];
+    }
+  }
   return s;
 }
 

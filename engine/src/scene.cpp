@@ -80,6 +80,8 @@ bool Selector::contains(double x, double y, double tol_used) const {
       const double dx = x - (a[0] + s * ex), dy = y - (a[1] + s * ey);
       return dx * dx + dy * dy <= tol_used * tol_used;
     }
+    case Kind::Circle:
+      return std::abs(std::hypot(x - a[0], y - a[1]) - a[2]) <= tol_used;
   }
   return false;
 }

@@ -549,11 +549,13 @@ Selector parse_selector(const TableReader& group, int dim) {
   const toml::table* t = where.as_table();
   const std::string forms = dim == 1
                                 ? "{ x_m = x } or { box_m = [x0, x1] }, each with an optional tol_m"
-                                : "{ x_m = x }, { y_m = y }, { box_m = [x0, y0, x1, y1] } or "
-                                  "{ segment_m = [x0, y0, x1, y1] }, each with an optional tol_m";
+                                : "{ x_m = x }, { y_m = y }, { box_m = [x0, y0, x1, y1] }, "
+                                  "{ segment_m = [x0, y0, x1, y1] } or { circle_m = [cx, cy, r] }, "
+                                  "each with an optional tol_m";
   if (!t) c.fail(&where, key, "must be " + forms + ", got a " + type_name(where));
-  const TableReader any(c, *t, key, {"x_m", "y_m", "box_m", "segment_m", "tol_m"});
-  const std::string form = any.only_one_of({"x_m", "y_m", "box_m", "segment_m"}, forms, where);
+  const TableReader any(c, *t, key, {"x_m", "y_m", "box_m", "segment_m", "circle_m", "tol_m"});
+  const std::string form =
+      any.only_one_of({"x_m", "y_m", "box_m", "segment_m", "circle_m"}, forms, where);
   const TableReader r(c, *t, key, {form, "tol_m"});
   Selector s;
   if (form == "x_m") {
@@ -572,6 +574,12 @@ Selector parse_selector(const TableReader& group, int dim) {
                    : std::array<double, 4>{b[0], b[1], b[2], b[3]};
     if (!(s.a[0] <= s.a[2] && s.a[1] <= s.a[3]))
       r.fail("box_m", "must have its lower corner first (x0 <= x1, y0 <= y1)");
+  } else if (form == "circle_m") {
+    if (dim == 1) r.fail("circle_m", "needs a 2D scene; use box_m in a \"line\" scene");
+    s.kind = Selector::Kind::Circle;
+    const auto e = r.numbers("circle_m", 3, " ([cx, cy, r])");
+    if (!(e[2] > 0)) r.fail("circle_m", "needs a radius r > 0, got " + fmt(e[2]));
+    s.a = {e[0], e[1], e[2], 0};
   } else {
     if (dim == 1) r.fail("segment_m", "needs a \"rectangle\" scene; use box_m in a \"line\" scene");
     s.kind = Selector::Kind::Segment;
@@ -587,7 +595,7 @@ Selector parse_selector(const TableReader& group, int dim) {
 
 std::vector<BoundaryGroup> parse_boundaries(const TableReader& root, int dim) {
   const Context& c = root.context();
-  std::vector<std::string> keys{"name", "where", "traction_normal"};
+  std::vector<std::string> keys{"name", "where", "traction_normal", "stress_nn", "stress_nt"};
   for (const auto& k : component_keys()) keys.push_back(k);
   std::vector<BoundaryGroup> groups;
   const auto tables = root.tables("boundary");
@@ -604,14 +612,39 @@ std::vector<BoundaryGroup> parse_boundaries(const TableReader& root, int dim) {
       check_component_allowed(r, Component(i), dim);
       b.prescribed.emplace_back(Component(i), parse_time_function(c, *r.get(k), r.key(k)));
     }
-    if (r.has("traction_normal")) {
+    const bool outward = r.has("traction_normal") && r.get("traction_normal")->is_string();
+    if (outward) {
+      if (dim == 1) r.fail("traction_normal", "traction edges need a 2D scene");
+      const std::string kind = r.string("traction_normal");
+      if (kind != "outward")
+        r.fail("traction_normal",
+               "must be \"outward\" (the normal of the body's boundary, turning with it) or "
+               "[nx, ny] along an axis, got " + quoted(kind));
+      for (const auto& [comp, f] : b.prescribed)
+        if (comp != Component::VelocityX && comp != Component::VelocityY)
+          r.fail(component_key(comp),
+                 "a traction_normal = \"outward\" edge prescribes its stress in its own (n, t) "
+                 "frame: use stress_nn and stress_nt (default 0, traction-free)");
+      b.traction = b.outward = true;
+      if (r.has("stress_nn")) b.stress_nn = parse_time_function(c, *r.get("stress_nn"), r.key("stress_nn"));
+      if (r.has("stress_nt")) b.stress_nt = parse_time_function(c, *r.get("stress_nt"), r.key("stress_nt"));
+    } else {
+      for (const char* k : {"stress_nn", "stress_nt"})
+        if (r.has(k))
+          r.fail(k, "is the stress in the (n, t) frame of a traction_normal = \"outward\" edge; "
+                    "this group has " +
+                        std::string(r.has("traction_normal") ? "an axis normal: use stress_xx, "
+                                                               "stress_yy, stress_xy"
+                                                             : "no traction_normal"));
+    }
+    if (r.has("traction_normal") && !outward) {
       if (dim == 1) r.fail("traction_normal", "traction edges need a \"rectangle\" (2D) scene");
-      const auto n = r.numbers("traction_normal", 2, " ([nx, ny])");
+      const auto n = r.numbers("traction_normal", 2, " ([nx, ny]) or the string \"outward\"");
       const bool axis = (std::abs(n[0]) == 1 && n[1] == 0) || (n[0] == 0 && std::abs(n[1]) == 1);
       if (!axis)
         r.fail("traction_normal",
-               "must be [1, 0], [-1, 0], [0, 1] or [0, -1] (inclined traction edges are not "
-               "supported yet), got [" +
+               "must be [1, 0], [-1, 0], [0, 1] or [0, -1], or \"outward\" for an inclined or "
+               "curved edge, got [" +
                    fmt(n[0]) + ", " + fmt(n[1]) + "]");
       b.traction = true;
       b.normal = {n[0], n[1]};

@@ -13,9 +13,12 @@ namespace tsph {
 
 /// The union of the prescriptions of the groups a particle belongs to.
 struct BoundaryCombination {
+  /// traction_axis of a traction_normal = "outward" edge (scene.hpp): the frame turns with it.
+  static constexpr int OUTWARD = 2;
   int mask = 0;             // bit k: Component k prescribed
-  int traction_axis = -1;   // normal axis of a traction edge (0: x, 1: y), -1: none
+  int traction_axis = -1;   // normal axis of a traction edge (0: x, 1: y), OUTWARD, -1: none
   std::array<TimeFunction, COMPONENTS> f;
+  TimeFunction stress_nn, stress_nt;  // OUTWARD: σ_nn, σ_nt in the edge's (n, t) frame
   std::vector<int> groups;  // indices into Scene::boundaries
   bool prescribes(Component c) const { return mask & (1 << int(c)); }
 };
@@ -28,6 +31,10 @@ struct InitialState {
   std::vector<int> combination;                    // per particle, -1: interior
   std::vector<BoundaryCombination> combinations;
   std::vector<std::size_t> group_sizes;            // per Scene::boundaries entry
+  // Particles of an "outward" traction edge: their neighbours along the boundary of the cells,
+  // the body on the left going from edge_prev to edge_next (the cells are counter-clockwise);
+  // -1 for every other particle. Fixed for the run (re-triangulation keeps particle identity).
+  std::vector<int> edge_prev, edge_next;
   Mesh mesh;
   // Cracks (method.md §5.7): face = +1 / −1 for the upper / lower copy of a split particle
   // (upper: on the side of the crack normal n = the crack direction turned +90°), 0 otherwise;
@@ -49,6 +56,12 @@ std::vector<double> real_volumes(const Mesh& mesh, const std::vector<double>& me
 /// The real particles of a shape = "disk" layout (scene.hpp): a centre particle and rings
 /// k = 1..n at radius kR/n with round(2πk) particles each; all but the outer ring jittered.
 void disk_layout(const ParticleLayout& layout, std::vector<double>& x, std::vector<double>& y);
+
+/// Neighbours along the boundary of the cells (2D): for every directed cell edge a → b that no
+/// cell has as b → a, next[a] = b and prev[b] = a; -1 off the boundary. Throws SceneError (key
+/// `key`) where the boundary pinches (a vertex with two boundary edges leaving it).
+void boundary_neighbours(const Mesh& mesh, std::size_t n, std::vector<int>& prev,
+                         std::vector<int>& next, const std::string& file, const std::string& key);
 
 /// Builds the initial state; throws SceneError for an empty group or conflicting prescriptions.
 InitialState build_initial_state(const Scene& scene);

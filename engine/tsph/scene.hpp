@@ -52,6 +52,7 @@
 //   name = "left"
 //   where = { x_m = 0.0 } | { y_m = 2.0 } | { box_m = [x0, y0, x1, y1] } (1D: [x0, x1])
 //         | { segment_m = [x0, y0, x1, y1] }
+//         | { circle_m = [cx, cy, r] }          particles at distance r from (cx, cy), r > 0
 //         each with [tol_m = a quarter of the smallest particle spacing]
 //   velocity_x | velocity_y | stress_xx | stress_yy | stress_xy = a time function:
 //     a number (constant),
@@ -59,7 +60,22 @@
 //     { table = [[t0, v0], [t1, v1], ...] }     piecewise linear, held constant outside
 //     { sine = A, frequency_hz = f, phase_rad = 0, offset = 0 }   offset + A sin(2πft + phase)
 //   traction_normal = [nx, ny]                [none] marks a traction edge with this outward
-//                                             normal: σ_tt follows the constrained law (§5.4)
+//                                             normal: σ_tt follows the constrained law (§5.4);
+//                                             [1, 0], [-1, 0], [0, 1] or [0, -1]
+//   traction_normal = "outward"               a traction edge of any shape whose (n, t) frame
+//                                             turns with the body: every particle of the group
+//                                             must lie on the boundary of the virtual cells
+//                                             (an edge of exactly one cell); its normal is
+//                                             recomputed every step from its two neighbours
+//                                             along that boundary, n ⟂ (x_next − x_prev), at
+//                                             the positions predicted for t^{n+½} and t^{n+1}
+//                                             (x + τ v); prescribed in that frame:
+//     stress_nn = a time function             [0] σ_nn = n·σ·n (tension positive)
+//     stress_nt = a time function             [0] σ_nt = n·σ·t, t = n turned +90°
+//                                             (stress_xx/yy/xy are not allowed on such a
+//                                             group, nor at a particle it shares with a group
+//                                             prescribing them; velocities are); at a corner
+//                                             of the boundary the normal bisects the two sides
 //
 //   [[probe]]                                 time series of the fields at the real particle
 //   name = "end"                              nearest to `at_m`
@@ -179,9 +195,10 @@ struct SpaceFunction {
 
 /// Which real particles a boundary group holds.
 struct Selector {
-  enum class Kind { LineX, LineY, Box, Segment };
+  enum class Kind { LineX, LineY, Box, Segment, Circle };
   Kind kind = Kind::LineX;
-  std::array<double, 4> a{0, 0, 0, 0};  // LineX/LineY: a[0] = c; Box: x0 y0 x1 y1; Segment: ends
+  std::array<double, 4> a{0, 0, 0, 0};  // LineX/LineY: a[0] = c; Box: x0 y0 x1 y1; Segment: ends;
+                                        // Circle: cx cy r
   double tol = -1;                      // < 0: a quarter of the smallest spacing
   /// True when (x, y) is selected, with the tolerance `tol_used` (tol, or the default).
   bool contains(double x, double y, double tol_used) const;
@@ -198,6 +215,10 @@ struct BoundaryGroup {
   std::vector<std::pair<Component, TimeFunction>> prescribed;
   bool traction = false;
   std::array<double, 2> normal{0, 0};  // outward unit normal of a traction edge
+  /// traction_normal = "outward": the normal follows the boundary of the cells and turns with
+  /// the body; σ_nn, σ_nt prescribed in that frame (traction is true as well).
+  bool outward = false;
+  TimeFunction stress_nn, stress_nt;
 };
 
 struct Probe {

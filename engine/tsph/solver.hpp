@@ -14,6 +14,7 @@
 #include "tsph/capture.hpp"
 #include "tsph/checkpoint.hpp"
 #include "tsph/corrected_operators.hpp"
+#include "tsph/curved_edges.hpp"
 #include "tsph/elasticity.hpp"
 #include "tsph/initial_state.hpp"
 #include "tsph/pair_weights.hpp"
@@ -110,6 +111,7 @@ class Solver {
     // Times as products, not running sums, so a switch at k·Δt lands on step k (§5.8).
     const double t_half = t0_ + (double(step_) + 0.5) * dt_, t_full = t0_ + double(step_ + 1) * dt_;
     update_prescribed(t_half, t_full);
+    update_edge_frames();
     step1();
     step2();
     if constexpr (Effects::moving_particles) {
@@ -395,6 +397,8 @@ class Solver {
     }
     Kokkos::deep_copy(mask_, hm);
     Kokkos::deep_copy(traction_, ht);
+    edges_ = make_curved_edges<Scalar, Mem>(init, ncomb);
+    edge_load_host_ = Kokkos::create_mirror_view(edges_.load);
   }
 
   /// Installs virtual cells: connectivity, incident lists, initial measures (quality bounds).
@@ -435,6 +439,41 @@ class Solver {
       }
     Kokkos::deep_copy(exec_, at_half_, at_half_host_);
     Kokkos::deep_copy(exec_, at_full_, at_full_host_);
+    if (edges_.size() == 0) return;
+    for (std::size_t c = 0; c < combos_.size(); ++c) {
+      const bool on = combos_[c].traction_axis == BoundaryCombination::OUTWARD;
+      edge_load_host_(c, 0) = on ? Scalar(combos_[c].stress_nn(t_half)) : Scalar(0);
+      edge_load_host_(c, 1) = on ? Scalar(combos_[c].stress_nt(t_half)) : Scalar(0);
+      edge_load_host_(c, 2) = on ? Scalar(combos_[c].stress_nn(t_full)) : Scalar(0);
+      edge_load_host_(c, 3) = on ? Scalar(combos_[c].stress_nt(t_full)) : Scalar(0);
+    }
+    Kokkos::deep_copy(exec_, edges_.load, edge_load_host_);
+  }
+
+  /// The (n, t) frames of the "outward" traction edges at tⁿ, t^{n+½}, t^{n+1} (CurvedEdges),
+  /// from the boundary neighbours at xⁿ + τ vⁿ: the real fields at tⁿ, before step 2 moves them.
+  void update_edge_frames() {
+    if constexpr (Dim == 2) {
+      if (edges_.size() == 0) return;
+      const auto x = real_.positions();
+      const auto v = real_.velocities();
+      const auto edges = edges_;
+      const Scalar half = Effects::moving_particles ? Scalar(0.5 * dt_) : Scalar(0);
+      const Scalar full = Effects::moving_particles ? Scalar(dt_) : Scalar(0);
+      Kokkos::parallel_for(
+          "tsph::boundary::edge_frames", Kokkos::RangePolicy<ExecSpace>(exec_, 0, edges.size()),
+          KOKKOS_LAMBDA(const int e) {
+            const int p = edges.prev(e), q = edges.next(e);
+            const Scalar tau[3] = {Scalar(0), half, full};
+            for (int k = 0; k < 3; ++k) {
+              Scalar nx, ny;
+              edge_normal(x[0](p) + tau[k] * v[0](p), x[1](p) + tau[k] * v[1](p),
+                          x[0](q) + tau[k] * v[0](q), x[1](q) + tau[k] * v[1](q), nx, ny);
+              edges.frame(e, 2 * k) = nx;
+              edges.frame(e, 2 * k + 1) = ny;
+            }
+          });
+    }
   }
 
   /// Virtual positions (cell centroids) and volumes (cell measures); real volumes (method.md §6).
@@ -673,6 +712,7 @@ class Solver {
     const auto bg = to_real_.big_g;
     const auto mask = mask_;
     const auto traction = traction_;
+    const auto edges = edges_;
     const auto half = at_half_;
     const auto full = at_full_;
     const auto disp = disp_;
@@ -682,7 +722,7 @@ class Solver {
     Kokkos::parallel_for(
         "tsph::taylor::step2", Kokkos::RangePolicy<ExecSpace>(exec_, 0, real_.size()),
         KOKKOS_LAMBDA(const int i) {
-          captures(traction, nu_bar, e_bar, full, rx);
+          captures(traction, nu_bar, e_bar, full, rx, edges);
           Scalar fv[Dim] = {}, fs[NS] = {};
           Scalar gv[Dim][Dim] = {}, gs[NS][Dim] = {};
           for (std::int64_t p = off(i); p < off(i + 1); ++p) {
@@ -711,6 +751,9 @@ class Solver {
             else
               fs[ComponentField<Dim>::index(q)] = half(combo, q);
           }
+          if constexpr (Dim == 2)
+            if (combo >= 0 && traction(combo) == BoundaryCombination::OUTWARD)
+              edges.at_half(i, combo, fs);
           Scalar L[Dim][Dim], gsd[NS][Dim], div[Dim];
           for (int a = 0; a < Dim; ++a)
             for (int b = 0; b < Dim; ++b) L[a][b] = gv[a][b] - fv[a] * bg[b](i);
@@ -724,7 +767,9 @@ class Solver {
           if constexpr (Dim == 2) {
             // §5.4 traction edge: σ_tt by the constrained law, since d_nn is not computable.
             const int axis = combo >= 0 ? traction(combo) : -1;
-            if (axis >= 0) {
+            if (axis == BoundaryCombination::OUTWARD) {
+              edges.at_full(i, combo, s_old, L, nu_bar, e_bar, dt, s);
+            } else if (axis >= 0) {
               const int nn = axis == 0 ? voigt::XX : voigt::YY;
               const int tt = axis == 0 ? voigt::YY : voigt::XX;
               const int tt_comp = int(Component::StressXX) + tt;
@@ -781,6 +826,8 @@ class Solver {
   Kokkos::View<int*, Mem> mask_, traction_;
   Kokkos::View<Scalar* [COMPONENTS], Mem> at_half_, at_full_;
   typename Kokkos::View<Scalar* [COMPONENTS], Mem>::HostMirror at_half_host_, at_full_host_;
+  CurvedEdges<Scalar, Mem> edges_;
+  typename Kokkos::View<Scalar* [4], Mem>::HostMirror edge_load_host_;
 };
 
 }  // namespace tsph

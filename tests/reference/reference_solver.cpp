@@ -15,12 +15,18 @@
 // - Traction edges: σ_nn^{n+1} in the constrained law is the prescribed value at t^{n+1} or the
 //   unconstrained step-2 value; several traction groups at one particle are applied in group order,
 //   each from the unconstrained values.
+// - traction_normal = "outward" (scene.hpp): the edge's neighbours from the boundary edges of the
+//   given mesh; its frame Q = [n t] at tⁿ, t^{n+½}, t^{n+1} from the neighbours at x + τv
+//   (τ = 0, Δt/2, Δt; all 0 with fixed particles); §5.2: σ̄' = Qᵀσ̄Q at t^{n+½} with σ'_nn, σ'_nt
+//   replaced; §5.4: σ_tt^{n+1} = (Qⁿᵀσⁿ Qⁿ)_tt + ν̄(σ_nn^{n+1} − (Qⁿᵀσⁿ Qⁿ)_nn) + Δt Ē t·L·t,
+//   σ^{n+1} = Q^{n+1} [σ_nn σ_nt; σ_nt σ_tt] Q^{n+1}ᵀ.
 // - 1D: prescriptions of velocity_y, stress_yy, stress_xy are ignored (they have no slot).
 // - The mesh is kept as given (no re-triangulation); an inverted or degenerate cell throws.
 #include "reference/reference_solver.hpp"
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -203,6 +209,8 @@ void kinematics(int dim, const Operator& op, const std::vector<std::array<double
 struct Prescription {
   std::array<const TimeFunction*, COMPONENTS> f{};
   std::vector<int> traction_axes;  // normal axis of each traction group holding the particle
+  const BoundaryGroup* outward = nullptr;  // a traction_normal = "outward" group holding it
+  int prev = -1, next = -1;                // its neighbours along the boundary of the mesh
   bool has(Component c) const { return f[int(c)] != nullptr; }
 };
 
@@ -350,7 +358,7 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
   for (const auto& grp : scene.boundaries) {
     const double tol = grp.where.tol >= 0 ? grp.where.tol : default_tol;
     int axis = -1;
-    if (grp.traction) {
+    if (grp.traction && !grp.outward) {
       const double nx = grp.normal[0], ny = grp.normal[1];
       if (dim != 2 || !((nx != 0) != (ny != 0)))
         throw std::runtime_error("reference: traction_normal of group '" + grp.name +
@@ -369,8 +377,29 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
         f = &fn;
       }
       if (axis >= 0) pre[i].traction_axes.push_back(axis);
+      if (grp.outward) {
+        const BoundaryGroup* o = pre[i].outward;
+        if (o && !(o->stress_nn == grp.stress_nn && o->stress_nt == grp.stress_nt))
+          throw std::runtime_error("reference: particle " + std::to_string(i) +
+                                   " gets two different outward tractions");
+        pre[i].outward = &grp;
+      }
     }
   }
+  // Boundary edges of the mesh: a → b of a (counter-clockwise) cell with no cell holding b → a.
+  std::map<std::pair<int, int>, int> directed;
+  if (dim == 2)
+    for (const auto& c : mesh.cells)
+      for (int q = 0; q < 3; ++q) ++directed[{c[q], c[(q + 1) % 3]}];
+  for (const auto& [e, count] : directed) {
+    if (directed.count({e.second, e.first})) continue;
+    if (pre[e.first].outward) pre[e.first].next = e.second;
+    if (pre[e.second].outward) pre[e.second].prev = e.first;
+  }
+  for (int i = 0; i < N; ++i)
+    if (pre[i].outward && (pre[i].prev < 0 || pre[i].next < 0))
+      throw std::runtime_error("reference: particle " + std::to_string(i) +
+                               " of an outward edge is not on the mesh boundary");
 
   // Geometry and masses.
   RefGeometry geo = cell_geometry(dim, mesh, st.x);
@@ -427,6 +456,23 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
       for (int c = 0; c < 3; ++c) sv[k][c] = sh[c] + 0.5 * dt * rate[c];
     }
 
+    // Frames of the outward edges at tⁿ, t^{n+½}, t^{n+1}: columns n, t.
+    std::vector<std::array<Mat, 3>> frame(N);
+    for (int i = 0; i < N; ++i) {
+      if (!pre[i].outward) continue;
+      const int p = pre[i].prev, q = pre[i].next;
+      const double taus[3] = {0.0, moving ? 0.5 * dt : 0.0, moving ? dt : 0.0};
+      for (int k = 0; k < 3; ++k) {
+        Vec tan;
+        for (int c = 0; c < 2; ++c)
+          tan(c) = (st.x[q][c] + taus[k] * st.v[q][c]) - (st.x[p][c] + taus[k] * st.v[p][c]);
+        tan.normalize();
+        frame[i][k].col(0) = Vec(tan(1), -tan(0));
+        frame[i][k].col(1) = tan;
+      }
+    }
+    auto voigt = [](const Mat& m) { return std::array<double, 3>{m(0, 0), m(1, 1), m(0, 1)}; };
+
     // Step 2: virtual at t^{n+½} -> real at t^{n+1}.
     std::vector<std::array<double, 2>> vnew(N);
     std::vector<std::array<double, 3>> snew(N);
@@ -440,6 +486,13 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
       for (int c = 0; c < (dim == 1 ? 1 : 3); ++c)
         sb[c] = value(op, [&](int K) { return sv[K][c]; });
       impose(dim, pre[i], t_half, vb, sb);
+      if (pre[i].outward) {
+        const Mat& Q = frame[i][1];
+        Mat local = Q.transpose() * tensor(sb) * Q;
+        local(0, 0) = pre[i].outward->stress_nn(t_half);
+        local(0, 1) = local(1, 0) = pre[i].outward->stress_nt(t_half);
+        sb = voigt(Q * local * Q.transpose());
+      }
       Mat L;
       Vec div;
       kinematics(dim, op, vv, sv, vb, sb, L, div);
@@ -461,6 +514,18 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
             pre[i].has(c_nn) ? (*pre[i].f[int(c_nn)])(t_new) : unconstrained[n_ax];
         snew[i][t_ax] = st.sigma[i][t_ax] + nu_bar * (snn_new - st.sigma[i][n_ax]) +
                         dt * E_bar * L(t_ax, t_ax);
+      }
+      if (pre[i].outward) {
+        const Mat old = frame[i][0].transpose() * tensor(st.sigma[i]) * frame[i][0];
+        const Vec t_half_dir = frame[i][1].col(1);
+        const double snn = pre[i].outward->stress_nn(t_new);
+        const double snt = pre[i].outward->stress_nt(t_new);
+        Mat local;
+        local(0, 0) = snn;
+        local(0, 1) = local(1, 0) = snt;
+        local(1, 1) = old(1, 1) + nu_bar * (snn - old(0, 0)) +
+                      dt * E_bar * t_half_dir.dot(L * t_half_dir);
+        snew[i] = voigt(frame[i][2] * local * frame[i][2].transpose());
       }
       impose(dim, pre[i], t_new, vnew[i], snew[i]);
     }
