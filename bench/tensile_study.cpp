@@ -123,11 +123,12 @@ int disk(const std::string& src, const std::string& path, int every,
   std::ofstream out(path);
   out.precision(10);
   out << "t,revolutions,angle,angular_momentum_drift,energy_drift,kinetic,strain,max_rr,max_tt,"
-         "centre_rr,disorder,min_distance,worst_r\n";
+         "centre_rr,disorder,min_distance,worst_r,expansion,residual,inertia_drift\n";
   std::vector<double> mean_rr(init.size(), 0), mean_tt(init.size(), 0), mean_r(init.size(), 0);
   int n_mean = 0;
   double l0 = 0, e0 = 0, worst_l = 0, worst_e = 0, worst_rr = 0, worst_dis = 0, first_dis = 0;
-  double quarter_dis = 0, last_dis = 0, sum_centre = 0, last_dl = 0;
+  double quarter_dis = 0, last_dis = 0, sum_centre = 0, last_dl = 0, i0 = 0;
+  double quarter_res = 0, last_res = 0, last_exp = 0;
   long n_centre = 0;
   std::string failure;
   long done = 0;
@@ -139,6 +140,7 @@ int disk(const std::string& src, const std::string& path, int every,
       const DiskSample d =
           disk_sample(h, solver.time(), init.x, init.y, exact, cx, cy, scene.min_spacing(), k, e);
       if (n == 0) {
+        i0 = d.inertia;
         l0 = d.angular_momentum;
         e0 = k + e;
         first_dis = d.disorder;
@@ -150,6 +152,9 @@ int disk(const std::string& src, const std::string& path, int every,
       worst_dis = std::max(worst_dis, d.disorder);
       if (4 * n <= steps) quarter_dis = d.disorder;
       last_dis = d.disorder;
+      if (4 * n <= steps) quarter_res = d.residual;
+      last_res = d.residual;
+      last_exp = d.expansion;
       last_dl = dl;
       if (n > 0) {
         sum_centre += d.centre_rr;
@@ -157,7 +162,8 @@ int disk(const std::string& src, const std::string& path, int every,
       }
       out << d.t << ',' << d.t * omega / (2 * M_PI) << ',' << d.angle << ',' << dl << ',' << de
           << ',' << k << ',' << e << ',' << d.max_rr << ',' << d.max_tt << ',' << d.centre_rr << ','
-          << d.disorder << ',' << d.min_distance << ',' << worst_radius(h, cx, cy) << '\n';
+          << d.disorder << ',' << d.min_distance << ',' << worst_radius(h, cx, cy) << ','
+          << d.expansion << ',' << d.residual << ',' << d.inertia / i0 - 1 << '\n';
       if (20 * n >= steps && worst_rr <= 2.5) {
         for (std::size_t i = 0; i < h.size(); ++i) {
           double r, srr, stt;
@@ -196,9 +202,11 @@ int disk(const std::string& src, const std::string& path, int every,
   std::printf(
       "disk: max |ΔL/L0| %.3e (final %+.3e)  max |ΔE/E0| %.3e  max |σ|/σ_ref %.3f  mean centre "
       "σ_rr/σ_ref %.3f  disorder first %.3e quarter %.3e last %.3e max %.3e  mean-stress L2 "
-      "error (stable part) %.3f %%\n",
+      "error (stable part) %.3f %%\n"
+      "disk: expansion at the end %.3e (of the radius)  residual disorder quarter %.3e last %.3e\n",
       worst_l, last_dl, worst_e, worst_rr, n_centre > 0 ? sum_centre / n_centre : NAN, first_dis,
-      quarter_dis, last_dis, worst_dis, n_mean > 0 ? 100 * std::sqrt(e2 / x2) : NAN);
+      quarter_dis, last_dis, worst_dis, n_mean > 0 ? 100 * std::sqrt(e2 / x2) : NAN, last_exp,
+      quarter_res, last_res);
   return failure.empty() ? 0 : 3;
 }
 

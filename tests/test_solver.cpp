@@ -254,6 +254,12 @@ TEST(ReferenceVsParallel, Bar1DPaperFi) { compare_with_reference<1, E<true, fals
 TEST(ReferenceVsParallel, Plate2DFixed) { compare_with_reference<2, E<false, false>>(plate_scene(tsph::FiChoice::LinearExact)); }
 TEST(ReferenceVsParallel, DiskOutwardEdgeFixed) { compare_with_reference<2, E<false, false>>(disk_scene()); }
 TEST(ReferenceVsParallel, DiskOutwardEdgeMovingJaumann) { compare_with_reference<2, E<true, true>>(disk_scene()); }
+Scene midpoint(Scene s) {
+  s.time.midpoint_geometry = true;
+  return s;
+}
+TEST(ReferenceVsParallel, DiskOutwardEdgeMovingJaumannMidpoint) { compare_with_reference<2, E<true, true>>(midpoint(disk_scene())); }
+TEST(ReferenceVsParallel, Bar1DMovingMidpoint) { compare_with_reference<1, E<true, false>>(midpoint(bar_scene(tsph::FiChoice::LinearExact))); }
 TEST(ReferenceVsParallel, Plate2DJaumann) { compare_with_reference<2, E<false, true>>(plate_scene(tsph::FiChoice::LinearExact)); }
 TEST(ReferenceVsParallel, Plate2DMoving) { compare_with_reference<2, E<true, false>>(plate_scene(tsph::FiChoice::LinearExact)); }
 TEST(ReferenceVsParallel, Plate2DMovingJaumann) { compare_with_reference<2, E<true, true>>(plate_scene(tsph::FiChoice::LinearExact)); }

@@ -511,7 +511,7 @@ KernelOptions parse_kernel(const TableReader& root) {
 }
 
 TimeOptions parse_time(const TableReader& root) {
-  const TableReader r(root.context(), root.subtable("time"), "time", {"courant", "dt_s", "end_s"});
+  const TableReader r(root.context(), root.subtable("time"), "time", {"courant", "dt_s", "end_s", "step2_geometry"});
   TimeOptions t;
   if (r.has("courant") == r.has("dt_s"))
     r.fail(r.has("dt_s") ? "dt_s" : "courant",
@@ -526,6 +526,12 @@ TimeOptions parse_time(const TableReader& root) {
   }
   t.end = r.number("end_s");
   if (!(t.end > 0)) r.fail("end_s", "must be > 0, got " + fmt(t.end));
+  if (r.has("step2_geometry")) {
+    const std::string g = r.string("step2_geometry");
+    if (g != "start" && g != "midpoint")
+      r.fail("step2_geometry", "must be \"start\" or \"midpoint\", got " + quoted(g));
+    t.midpoint_geometry = g == "midpoint";
+  }
   return t;
 }
 

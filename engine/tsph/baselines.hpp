@@ -658,6 +658,10 @@ struct DiskSample {
   double max_rr = 0, max_tt = 0;  // largest |σ_rr|, |σ_θθ| over particles, / σ_ref
   double centre_rr = 0;           // σ_rr of the particle nearest the centre / σ_ref
   double disorder = 0;            // rms |x − R(angle) x0| over particles / Δx
+  double expansion = 0;           // best-fit uniform scale of R(angle) x0 onto x, minus 1
+  double residual = 0;            // rms |x − (1 + expansion) R(angle) x0| / Δx: disorder
+                                  // left after the rotation and a uniform expansion
+  double inertia = 0;             // Σ m |x − c|², per m (angular_momentum / inertia: mean Ω)
   double min_distance = 0;        // smallest pair distance / Δx
 };
 
@@ -689,13 +693,19 @@ inline DiskSample disk_sample(const HostState<2>& h, double t, const std::vector
   }
   d.angle = std::atan2(cross, dot);
   const double c = std::cos(d.angle), s = std::sin(d.angle);
-  double e2 = 0;
+  double e2 = 0, along = 0, norm0 = 0;
   for (std::size_t i = 0; i < h.size(); ++i) {
     const double a = x0[i] - cx, b = y0[i] - cy;
     const double ex = h.x[0][i] - cx - (c * a - s * b), ey = h.x[1][i] - cy - (s * a + c * b);
     e2 += ex * ex + ey * ey;
+    along += ex * (c * a - s * b) + ey * (s * a + c * b);
+    norm0 += a * a + b * b;
+    d.inertia += h.m[i] * (std::pow(h.x[0][i] - cx, 2) + std::pow(h.x[1][i] - cy, 2));
   }
   d.disorder = std::sqrt(e2 / double(h.size())) / dx;
+  d.expansion = norm0 > 0 ? along / norm0 : 0;
+  // |e − k r0|² summed = Σ|e|² − 2k Σ e·r0 + k² Σ|r0|², k = expansion: Σ|e|² − k Σ e·r0
+  d.residual = std::sqrt(std::max(0.0, e2 - d.expansion * along) / double(h.size())) / dx;
   double r, srr, stt;
   polar_stress(h, centre, cx, cy, r, srr, stt);
   d.centre_rr = srr / exact.sigma_ref();

@@ -41,6 +41,12 @@
 //   [time]
 //   courant = 1.0      or      dt_s = 5e-5    exactly one of them; C = c Δt / Δx_min
 //   end_s = 0.02                              > 0
+//   step2_geometry = "start" | "midpoint"     ["start"] the positions step 2's gradients refer
+//                                             to, with moving particles: tⁿ (where the step's
+//                                             weights are computed), or t^{n+½}, pulled forward
+//                                             by F⁻¹ = (I + ½Δt L)⁻¹ (taylor_step.hpp; without
+//                                             it a spinning body drifts outward by πΩΔt of its
+//                                             radius per revolution)
 //
 //   [initial]                                 [all zero] initial fields, each a spatial function:
 //   velocity_x = 0.0 | velocity_y | stress_xx | stress_yy | stress_xy
@@ -169,6 +175,7 @@ struct TimeOptions {
   double courant = 0;  // > 0 when given
   double dt = 0;       // s, > 0 when given
   double end = 0;      // s
+  bool midpoint_geometry = false;  // step2_geometry = "midpoint"
 };
 
 /// Time function of a prescribed value (method.md §5).

@@ -713,6 +713,7 @@ class Solver {
     const auto mask = mask_;
     const auto traction = traction_;
     const auto edges = edges_;
+    const bool midpoint = scene_.time.midpoint_geometry;
     const auto half = at_half_;
     const auto full = at_full_;
     const auto disp = disp_;
@@ -722,7 +723,7 @@ class Solver {
     Kokkos::parallel_for(
         "tsph::taylor::step2", Kokkos::RangePolicy<ExecSpace>(exec_, 0, real_.size()),
         KOKKOS_LAMBDA(const int i) {
-          captures(traction, nu_bar, e_bar, full, rx, edges);
+          captures(traction, nu_bar, e_bar, full, rx, edges, midpoint);
           Scalar fv[Dim] = {}, fs[NS] = {};
           Scalar gv[Dim][Dim] = {}, gs[NS][Dim] = {};
           for (std::int64_t p = off(i); p < off(i + 1); ++p) {
@@ -759,6 +760,8 @@ class Solver {
             for (int b = 0; b < Dim; ++b) L[a][b] = gv[a][b] - fv[a] * bg[b](i);
           for (int c = 0; c < NS; ++c)
             for (int b = 0; b < Dim; ++b) gsd[c][b] = gs[c][b] - fs[c] * bg[b](i);
+          if constexpr (Effects::moving_particles)
+            if (midpoint) to_midpoint_geometry<Dim, Scalar>(L, gsd, dt);
           stress_divergence<Dim, Scalar>(gsd, div);
           Scalar v_old[Dim], s_old[NS], v[Dim], s[NS];
           for (int d = 0; d < Dim; ++d) v[d] = v_old[d] = rv[d](i);

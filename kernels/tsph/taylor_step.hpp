@@ -33,6 +33,40 @@ KOKKOS_INLINE_FUNCTION void stress_divergence(const Scalar (&gs)[voigt_size(Dim)
   }
 }
 
+/// Step 2's gradients pulled from the positions at tⁿ (where its weights were computed) to those
+/// at t^{n+½}: ∂f/∂x^{n+½} = ∂f/∂xⁿ · F⁻¹, F = I + ½Δt L (time.step2_geometry = "midpoint",
+/// scene.hpp). Applied to the velocity gradient L and the stress gradient gs[c][b] = ∂σ_c/∂x_b.
+/// Without it a rigid rotation Ω paired with the lagging geometry reads as a uniform
+/// contraction d = −½Ω²Δt I, and a spinning body drifts outward by πΩΔt of its radius per
+/// revolution (docs/stability/tensile.md).
+template <int Dim, class Scalar>
+KOKKOS_INLINE_FUNCTION void to_midpoint_geometry(Scalar (&L)[Dim][Dim],
+                                                 Scalar (&gs)[voigt_size(Dim)][Dim], Scalar dt) {
+  constexpr int NS = voigt_size(Dim);
+  Scalar F[Dim][Dim], Fi[Dim][Dim];
+  for (int a = 0; a < Dim; ++a)
+    for (int b = 0; b < Dim; ++b) F[a][b] = Scalar(a == b) + Scalar(0.5) * dt * L[a][b];
+  if constexpr (Dim == 1) {
+    Fi[0][0] = 1 / F[0][0];
+  } else {
+    const Scalar det = F[0][0] * F[1][1] - F[0][1] * F[1][0];
+    Fi[0][0] = F[1][1] / det;
+    Fi[0][1] = -F[0][1] / det;
+    Fi[1][0] = -F[1][0] / det;
+    Fi[1][1] = F[0][0] / det;
+  }
+  auto pull = [&](Scalar(&row)[Dim]) {
+    Scalar out[Dim];
+    for (int b = 0; b < Dim; ++b) {
+      out[b] = 0;
+      for (int k = 0; k < Dim; ++k) out[b] += row[k] * Fi[k][b];
+    }
+    for (int b = 0; b < Dim; ++b) row[b] = out[b];
+  };
+  for (int a = 0; a < Dim; ++a) pull(L[a]);
+  for (int c = 0; c < NS; ++c) pull(gs[c]);
+}
+
 template <int Dim, class Scalar, bool Jaumann>
 KOKKOS_INLINE_FUNCTION void taylor_update(const Elasticity<Dim, Scalar>& law,
                                           const Scalar (&L)[Dim][Dim], const Scalar (&div)[Dim],

@@ -21,6 +21,8 @@
 //   replaced; §5.4: σ_tt^{n+1} = (Qⁿᵀσⁿ Qⁿ)_tt + ν̄(σ_nn^{n+1} − (Qⁿᵀσⁿ Qⁿ)_nn) + Δt Ē t·L·t,
 //   σ^{n+1} = Q^{n+1} [σ_nn σ_nt; σ_nt σ_tt] Q^{n+1}ᵀ.
 // - 1D: prescriptions of velocity_y, stress_yy, stress_xy are ignored (they have no slot).
+// - time.step2_geometry = "midpoint" (moving particles only): step 2's L and stress gradients are
+//   mapped to the positions at t^{n+½}, L ← L F⁻¹, ∇σ_c ← F⁻ᵀ ∇σ_c, F = I + ½Δt L.
 // - The mesh is kept as given (no re-triangulation); an inverted or degenerate cell throws.
 #include "reference/reference_solver.hpp"
 
@@ -341,6 +343,7 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
   const bool linear_exact = scene.kernel.fi == FiChoice::LinearExact;
   const bool jaumann = scene.effects.jaumann && dim == 2;
   const bool moving = scene.effects.moving_particles;
+  const bool midpoint = moving && scene.time.midpoint_geometry;
   const Eigen::Matrix3d De = elastic_matrix(scene.material);
   const double E = scene.material.youngs_modulus, nu = scene.material.poisson_ratio;
   const bool plane_strain = scene.material.model == MaterialModel::PlaneStrain;
@@ -496,6 +499,19 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
       Mat L;
       Vec div;
       kinematics(dim, op, vv, sv, vb, sb, L, div);
+      if (midpoint && dim == 2) {
+        const Mat Finv = (Mat::Identity() + 0.5 * dt * L).inverse();
+        Vec g[3];
+        for (int c = 0; c < 3; ++c)
+          g[c] = Finv.transpose() * gradient(op, [&](int K) { return sv[K][c]; }, sb[c]);
+        L = L * Finv;
+        div(0) = g[0](0) + g[2](1);
+        div(1) = g[2](0) + g[1](1);
+      } else if (midpoint) {
+        const double finv = 1 / (1 + 0.5 * dt * L(0, 0));
+        L(0, 0) *= finv;
+        div(0) *= finv;
+      }
       const auto rate = stress_rate(dim, De, L, sb, jaumann);
       vnew[i] = st.v[i];
       for (int c = 0; c < dim; ++c) vnew[i][c] += dt * div(c) / rho[i];
