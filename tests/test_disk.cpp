@@ -25,8 +25,9 @@ const std::string DISK = std::string(TSPH_SOURCE_DIR) + "/cases/stability/spinni
 // polygon exactly, every particle in a cell, and no cell past the re-triangulation bounds.
 TEST(DiskLayout, RingsTriangulateTheDiskWithoutOutsideCells) {
   for (int rings : {1, 3, 10}) {
-    const Scene scene = load_scene(
+    Scene scene = load_scene(
         DISK, {"particles.rings=" + std::to_string(rings), "particles.centre_m=[0.5, -0.25]"});
+    scene.boundaries[0].where.a = {0.5, -0.25, 1.0, 0};  // the rim moves with the centre
     ASSERT_EQ(scene.particles.shape, ParticleShape::Disk);
     EXPECT_DOUBLE_EQ(scene.min_spacing(), 1.0 / rings);
     const InitialState init = build_initial_state(scene);
@@ -117,12 +118,16 @@ struct DiskRun {
   std::string failure;
 };
 
-/// Runs the disk scene (rings overridden) for `steps`, sampling every `every` steps; with
-/// `zero_edge` the outer ring is held at σ = 0 by boundary groups (add_zero_stress_edge).
-DiskRun spin(int rings, bool zero_edge, long steps, int every) {
-  Scene scene = load_scene(DISK, {"particles.rings=" + std::to_string(rings)});
+/// The outer ring: the scene's traction-free "outward" edge, no group at all, or σ = 0 held by
+/// one boundary group per particle (add_zero_stress_edge).
+enum class Edge { Scene, None, Zero };
+
+/// Runs the disk scene (overrides `ov`) for `steps`, sampling every `every` steps.
+DiskRun spin(const std::vector<std::string>& ov, Edge edge, long steps, int every) {
+  Scene scene = load_scene(DISK, ov);
+  if (edge != Edge::Scene) scene.boundaries.clear();
   InitialState init = build_initial_state(scene);
-  if (zero_edge) {
+  if (edge == Edge::Zero) {
     add_zero_stress_edge(scene, init, disk_edge(scene, init));
     init = build_initial_state(scene);
   }
@@ -156,12 +161,15 @@ DiskRun spin(int rings, bool zero_edge, long steps, int every) {
     run.failure = e.what();
   }
   run.mean_centre /= std::max<std::size_t>(1, run.samples.size() - 1);
-  std::cout << "[ measured ] rings " << rings << (zero_edge ? ", zero-stress edge" : ", no groups")
-            << ", " << steps << " steps (t = " << double(steps) * run.dt << " s): max |ΔL/L0| "
+  const char* edges[] = {"outward traction-free edge", "no groups", "zero-stress edge"};
+  std::cout << "[ measured ] " << scene.particles.rings << " rings, κ "
+            << scene.kernel.support_ratio << ", " << edges[int(edge)] << ", " << steps << " steps (t = " << double(steps) * run.dt << " s): max |ΔL/L0| "
             << run.max_l_drift << ", max |ΔE/E0| " << run.max_e_drift << ", max |σ|/σ_ref "
             << run.max_stress << ", mean centre σ_rr/σ_ref " << run.mean_centre << ", disorder "
-            << run.samples.back().disorder << (run.failure.empty() ? "" : ", " + run.failure)
-            << "\n";
+            << run.samples.back().disorder << " (at a quarter of the run "
+            << run.samples[run.samples.size() / 4].disorder << "), residual disorder "
+            << run.samples.back().residual << ", expansion " << run.samples.back().expansion
+            << (run.failure.empty() ? "" : ", " + run.failure) << "\n";
   return run;
 }
 
@@ -172,7 +180,7 @@ DiskRun spin(int rings, bool zero_edge, long steps, int every) {
 // stress). Measured (rings 5): 32.16 σ_ref against 33.27 after 30 steps (3.3 %), 130.8 against
 // 133.1 after 60 (1.7 %); energy is not conserved either (+3.1 % in 60 steps).
 TEST(SpinningDisk, WithoutBoundaryGroupsTheEdgeIsNotFree) {
-  const DiskRun run = spin(5, false, 60, 30);
+  const DiskRun run = spin({"particles.rings=5"}, Edge::None, 60, 30);
   ASSERT_TRUE(run.failure.empty()) << run.failure;
   const double E = 210e9, nu = 0.3, omega = 10;
   for (std::size_t k = 1; k < run.samples.size(); ++k) {
@@ -191,7 +199,7 @@ TEST(SpinningDisk, WithoutBoundaryGroupsTheEdgeIsNotFree) {
 // (bound 1e-4), max |ΔE/E0| 3.0e-5 (1e-3), max |σ|/σ_ref 1.77 (2.5), mean centre σ_rr/σ_ref
 // 1.16 (steady: 1; the mean of 21 samples of a breathing oscillation).
 TEST(SpinningDisk, ZeroStressEdgeHoldsTheDiskOverTheFirstBreathingPeriods) {
-  const DiskRun run = spin(5, true, 1050, 50);
+  const DiskRun run = spin({"particles.rings=5"}, Edge::Zero, 1050, 50);
   ASSERT_TRUE(run.failure.empty()) << run.failure;
   EXPECT_LT(run.max_l_drift, 1e-4);
   EXPECT_LT(run.max_e_drift, 1e-3);
@@ -199,28 +207,110 @@ TEST(SpinningDisk, ZeroStressEdgeHoldsTheDiskOverTheFirstBreathingPeriods) {
   EXPECT_NEAR(run.mean_centre, 1.0, 0.3);
 }
 
-// The issue's specification over one revolution. DISABLED: the engine does not meet it yet.
-// Measured with `tsph_tensile_study disk ... --zero-edge` (bench/tensile_study.cpp), κ = 1.8 (the
-// scene's): the run completes, energy (8.9e-5 at rings 10, 2.3e-4 at rings 5) and stress (max
-// 1.84 / 1.77 σ_ref) are within bounds, but |ΔL/L0| grows linearly to 4.1e-4 (rings 10) / 8.1e-4
-// (rings 5) — first order in Δx, like the hoop stress the σ = 0 edge removes — and the
-// disorder grows linearly, to 4.4e-3 / 6.5e-3 Δx (five times its value at a quarter revolution).
-// With κ = 2.4 it is worse:
-//  - rings 5: |ΔL/L0| passes 1e-4 at 0.104 revolution, max |σ|/σ_ref passes 2.5 at 0.231,
-//    |ΔE/E0| passes 1e-3 at 0.554, then the run fails (degenerate cell, 0.76 revolution);
-//  - rings 10: fails at step 3354 (0.075 revolution);
-//  - a radial traction-free edge imposed after each step (RadialFreeEdge, σ_nn = σ_nt = 0, with or
-//    without the §5.4 constrained σ_tt): an edge mode at r = R − Δx grows from about 0.003 s and
-//    blows the run up by 0.005 s (rings 5, 10 or 20; C = 0.4 or 0.8; κ = 1.6, 2.4 or 3).
-// What it needs in tsph::Solver: traction edges with a per-particle (n, t) frame that turns with
-// the body (method.md §5.4, "rotate to the (n, t) frame on inclined edges"), applied at t^{n+½}
-// in step 2 (§5.2) and not only after the step.
-TEST(SpinningDisk, DISABLED_OneRevolution) {
-  Scene scene = load_scene(DISK, {"particles.rings=5"});
+// The curved traction edge (traction_normal = "outward") on a disk at rest under a uniform
+// pressure p with σ_nn = −p prescribed: equilibrium in every (n, t) frame round the ring
+// (σ_nn = −p, σ_nt = 0, σ_tt = −p), so nothing may move; with the edge traction-free instead the
+// edge must start moving (the check can fail). Fixed particles, jittered interior.
+TEST(OutwardEdge, PressurizedDiskStaysAtRestAndFreeEdgeDoesNot) {
+  for (double load : {-1e6, 0.0}) {
+    Scene scene = load_scene(DISK, {"particles.rings=6", "particles.jitter=0.2",
+                                    "initial.velocity_x=0.0", "initial.velocity_y=0.0",
+                                    "initial.stress_xx=-1e6", "initial.stress_yy=-1e6",
+                                    "effects=[]"});
+    ASSERT_EQ(scene.boundaries.size(), 1u);
+    ASSERT_TRUE(scene.boundaries[0].outward);
+    scene.boundaries[0].stress_nn.value = load;
+    const InitialState init = build_initial_state(scene);
+    const double dt = scene_dt(scene, init.min_spacing);
+    Solver<2, double, EffectSet<false, false>, Kokkos::DefaultExecutionSpace> solver(scene, init,
+                                                                                   dt);
+    for (int n = 0; n < 20; ++n) solver.step();
+    const auto h = host_state_of_set(solver.real());
+    double vmax = 0, dsmax = 0;
+    for (std::size_t i = 0; i < h.size(); ++i) {
+      vmax = std::max({vmax, std::abs(h.v[0][i]), std::abs(h.v[1][i])});
+      dsmax = std::max({dsmax, std::abs(h.s[0][i] + 1e6), std::abs(h.s[1][i] + 1e6),
+                        std::abs(h.s[2][i])});
+    }
+    // The velocity one unbalanced step of a 1e6 Pa jump over Δx gives: Δt·1e6/(ρΔx).
+    const double vscale = dt * 1e6 / (scene.material.density * scene.min_spacing());
+    std::cout << "[ measured ] σ_nn = " << load << " Pa on the rim, 20 steps: max |v| " << vmax
+              << " (scale " << vscale << "), max |Δσ| " << dsmax << " Pa\n";
+    if (load != 0) {
+      EXPECT_LT(vmax, 1e-9 * vscale);
+      EXPECT_LT(dsmax, 1e-9 * 1e6);
+    } else {
+      EXPECT_GT(vmax, 0.1 * vscale);
+    }
+  }
+}
+
+// A particle of an "outward" edge must lie on the boundary of the cells; on the disk every rim
+// particle gets its two ring neighbours, the body on the left going from prev to next.
+TEST(OutwardEdge, RimNeighboursAndInteriorParticlesRejected) {
+  const Scene scene = load_scene(DISK, {"particles.rings=10"});
+  Scene inner = scene;
+  inner.boundaries[0].where.a[2] = 0.5;  // ring 5 of 10: interior
+  try {
+    build_initial_state(inner);
+    ADD_FAILURE() << "no SceneError";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("not on the boundary of the cells"), std::string::npos)
+        << e.what();
+  }
+  const InitialState init = build_initial_state(scene);
+  int on_edge = 0;
+  for (std::size_t i = 0; i < init.size(); ++i) {
+    if (init.edge_prev[i] < 0) continue;
+    ++on_edge;
+    const int p = init.edge_prev[i], q = init.edge_next[i];
+    const double cross =
+        (init.x[q] - init.x[p]) * (0 - init.y[p]) - (init.y[q] - init.y[p]) * (0 - init.x[p]);
+    EXPECT_GT(cross, 0) << "particle " << i << ": the centre is not on the left of prev → next";
+    EXPECT_NEAR(std::hypot(init.x[p], init.y[p]), 1.0, 1e-12);
+    EXPECT_NEAR(std::hypot(init.x[q], init.y[q]), 1.0, 1e-12);
+  }
+  EXPECT_EQ(on_edge, int(disk_edge(scene, init).size()));
+}
+
+// One revolution with the scene's traction-free curved edge and step2_geometry = "midpoint",
+// rings 10 (κ = 1.8, C = 0.8): the conservation and stress parts of the issue's specification.
+// Measured: max |ΔL/L0| 8.5e-5, max |ΔE/E0| 1.7e-4 (= 2|ΔL/L0|: the moment of inertia holds to
+// 7e-6), max |σ|/σ_ref 2.01, mean centre σ_rr/σ_ref 1.03. The disorder part is not met (see
+// DISABLED_OneRevolution). Without "midpoint" the disk drifts outward by πΩΔt of its radius per
+// revolution and |ΔE/E0| is 9.5e-4; with the old σ = 0 edge |ΔL/L0| was 4.1e-4.
+TEST(SpinningDisk, OneRevolutionConservesAndStaysBounded) {
+  const std::vector<std::string> ov{"particles.rings=10", "time.step2_geometry=\"midpoint\""};
+  const Scene scene = load_scene(DISK, ov);
   const InitialState init = build_initial_state(scene);
   const double dt = scene_dt(scene, init.min_spacing);
   const long steps = long(std::lround(scene.time.end / dt));
-  const DiskRun run = spin(5, true, steps, 200);
+  const DiskRun run = spin(ov, Edge::Scene, steps, 400);
+  ASSERT_TRUE(run.failure.empty()) << run.failure;
+  EXPECT_LT(run.max_l_drift, 1e-4);
+  EXPECT_LT(run.max_e_drift, 1e-3);
+  EXPECT_LT(run.max_stress, 2.5);
+  EXPECT_NEAR(run.mean_centre, 1.0, 0.3);
+  EXPECT_LT(std::abs(run.samples.back().expansion), 1e-4);
+}
+
+// The issue's full specification over one revolution. DISABLED: the particle-disorder criterion
+// is not met. Measured (rings 10, as above): `disorder` (rms distance from the best rigid
+// rotation about the centre) grows from 5.4e-4 Δx at a quarter revolution to 3.1e-3 Δx at the
+// end (5.7 times; the bound is 2). Nearly all of it is a drift of the whole disk: its centre of
+// mass moves by 3.05e-3 Δx (the discrete forces do not sum to zero exactly); what is left after
+// removing that translation, the rotation and a uniform scale (DiskSample::shape_disorder)
+// still grows linearly, 3.9e-5 → 1.7e-4 Δx (4.3 times). Rings 5: |ΔL/L0| 1.5e-4 (fails),
+// disorder 4.5e-4 → 1.9e-3 Δx (centre of mass 1.9e-3, shape 9.2e-5 → 3.7e-4); rings 20: |ΔL/L0|
+// 1.6e-6, |ΔE/E0| 4.0e-6, disorder 1.9e-4 → 1.15e-3 Δx. κ = 2.4: an edge mode blows the run up
+// (rings 5 at 0.17 revolution, rings 10 at 0.1).
+TEST(SpinningDisk, DISABLED_OneRevolution) {
+  const std::vector<std::string> ov{"particles.rings=10", "time.step2_geometry=\"midpoint\""};
+  const Scene scene = load_scene(DISK, ov);
+  const InitialState init = build_initial_state(scene);
+  const double dt = scene_dt(scene, init.min_spacing);
+  const long steps = long(std::lround(scene.time.end / dt));
+  const DiskRun run = spin(ov, Edge::Scene, steps, 200);
   ASSERT_TRUE(run.failure.empty()) << run.failure;
   EXPECT_LT(run.max_l_drift, 1e-4);
   EXPECT_LT(run.max_e_drift, 1e-3);

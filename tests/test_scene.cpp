@@ -745,6 +745,63 @@ TEST(SceneErrors, TractionNormalNotAnAxis) {
   EXPECT_EQ(s.boundaries[0].normal, (std::array<double, 2>{-1, 0}));
 }
 
+// traction_normal = "outward": a traction edge whose (n, t) frame turns with the body, its σ_nn
+// and σ_nt prescribed in that frame; circle_m selects a ring.
+const std::string TOP_AXIS =
+    "stress_yy = { sine = 5e8, frequency_hz = 100.0, phase_rad = 0.1, offset = 2.0 }\n"
+    "stress_xy = 0\ntraction_normal = [0, 1]";
+
+TEST(SceneOutwardEdge, ParsesWithItsFrameStresses) {
+  const Scene s = parse_scene(replaced(PLATE_2D, TOP_AXIS,
+                                       "traction_normal = \"outward\"\nstress_nn = -2.0\n"
+                                       "stress_nt = { step = 0.5, from_s = 1e-4 }"),
+                              NAME);
+  const auto& top = s.boundaries[0];
+  EXPECT_TRUE(top.traction);
+  EXPECT_TRUE(top.outward);
+  EXPECT_TRUE(top.prescribed.empty());
+  EXPECT_EQ(top.stress_nn(0.0), -2.0);
+  EXPECT_EQ(top.stress_nt(0.0), 0.0);
+  EXPECT_EQ(top.stress_nt(2e-4), 0.5);
+  const Scene free = parse_scene(replaced(PLATE_2D, TOP_AXIS, "traction_normal = \"outward\""), NAME);
+  EXPECT_TRUE(free.boundaries[0].outward);
+  EXPECT_EQ(free.boundaries[0].stress_nn(1.0), 0.0);  // traction-free by default
+  EXPECT_EQ(free.boundaries[0].stress_nt(1.0), 0.0);
+  EXPECT_FALSE(s.boundaries[1].outward);
+}
+
+TEST(SceneOutwardEdge, Errors) {
+  expect_error(replaced(PLATE_2D, TOP_AXIS, "traction_normal = \"inward\""),
+               "boundary[0].traction_normal", "traction_normal", "must be \"outward\"");
+  expect_error(replaced(PLATE_2D, "stress_xy = 0\ntraction_normal = [0, 1]",
+                        "traction_normal = \"outward\""),
+               "boundary[0].stress_yy", "stress_yy = { sine", "use stress_nn and stress_nt");
+  expect_error(replaced(PLATE_2D, "stress_xy = 0\ntraction_normal = [0, 1]",
+                        "stress_xy = 0\ntraction_normal = [0, 1]\nstress_nn = 1.0"),
+               "boundary[0].stress_nn", "stress_nn", "an axis normal");
+  expect_error(replaced(PLATE_2D, "velocity_x = 0", "velocity_x = 0\nstress_nt = 0"),
+               "boundary[1].stress_nt", "stress_nt", "no traction_normal");
+  expect_error(replaced(BAR_1D, "velocity_x = 0", "traction_normal = \"outward\""),
+               "boundary[1].traction_normal", "traction_normal", "2D");
+}
+
+TEST(SceneOutwardEdge, CircleSelector) {
+  const Scene s = parse_scene(
+      replaced(PLATE_2D, "{ box_m = [9.0, -2.0, 10.0, -1.0] }", "{ circle_m = [5.0, -1.0, 0.5] }"),
+      NAME);
+  const auto& w = s.boundaries[2].where;
+  EXPECT_EQ(w.kind, Selector::Kind::Circle);
+  EXPECT_TRUE(w.contains(5.5, -1.0, 1e-9));
+  EXPECT_TRUE(w.contains(5.0, -0.5, 1e-9));
+  EXPECT_FALSE(w.contains(5.0, -1.0, 0.1));
+  EXPECT_FALSE(w.contains(5.62, -1.0, 0.1));
+  expect_error(
+      replaced(PLATE_2D, "{ box_m = [9.0, -2.0, 10.0, -1.0] }", "{ circle_m = [5.0, -1.0, 0.0] }"),
+      "boundary[2].where.circle_m", "circle_m", "r > 0");
+  expect_error(replaced(PLATE_2D, "{ box_m = [9.0, -2.0, 10.0, -1.0] }", "{ circle_m = [5.0, -1.0] }"),
+               "boundary[2].where.circle_m", "circle_m", "3 entries");
+}
+
 TEST(SceneErrors, UnknownEffect) {
   expect_error(replaced(BAR_1D, "[\"moving-particles\"]", "[\"moving-particles\", \"jauman\"]"),
                "effects[1]", "effects", "unknown effect \"jauman\"");

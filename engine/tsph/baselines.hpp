@@ -662,6 +662,10 @@ struct DiskSample {
   double residual = 0;            // rms |x − (1 + expansion) R(angle) x0| / Δx: disorder
                                   // left after the rotation and a uniform expansion
   double inertia = 0;             // Σ m |x − c|², per m (angular_momentum / inertia: mean Ω)
+  double centre_drift = 0;        // |centre of mass − c| / Δx (c: the disk's centre)
+  double shape_disorder = 0;      // rms of what is left after the best-fit rigid motion
+                                  // (translation of the centre of mass and rotation about it)
+                                  // and a uniform scale, / Δx: the non-rigid disorder
   double min_distance = 0;        // smallest pair distance / Δx
 };
 
@@ -706,6 +710,41 @@ inline DiskSample disk_sample(const HostState<2>& h, double t, const std::vector
   d.expansion = norm0 > 0 ? along / norm0 : 0;
   // |e − k r0|² summed = Σ|e|² − 2k Σ e·r0 + k² Σ|r0|², k = expansion: Σ|e|² − k Σ e·r0
   d.residual = std::sqrt(std::max(0.0, e2 - d.expansion * along) / double(h.size())) / dx;
+  double mass = 0, mx = 0, my = 0;
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    mass += h.m[i];
+    mx += h.m[i] * (h.x[0][i] - cx);
+    my += h.m[i] * (h.x[1][i] - cy);
+  }
+  d.centre_drift = std::hypot(mx, my) / mass / dx;
+  double m0x = 0, m0y = 0;
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    m0x += h.m[i] * (x0[i] - cx);
+    m0y += h.m[i] * (y0[i] - cy);
+  }
+  m0x /= mass;
+  m0y /= mass;
+  mx /= mass;
+  my /= mass;
+  double dot2 = 0, cross2 = 0;
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    const double a = x0[i] - cx - m0x, b = y0[i] - cy - m0y;
+    const double x = h.x[0][i] - cx - mx, y = h.x[1][i] - cy - my;
+    dot2 += h.m[i] * (a * x + b * y);
+    cross2 += h.m[i] * (a * y - b * x);
+  }
+  const double ang = std::atan2(cross2, dot2), c2 = std::cos(ang), s2 = std::sin(ang);
+  double f2 = 0, al2 = 0, n02 = 0;
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    const double a = x0[i] - cx - m0x, b = y0[i] - cy - m0y;
+    const double rx = c2 * a - s2 * b, ry = s2 * a + c2 * b;
+    const double ex = h.x[0][i] - cx - mx - rx, ey = h.x[1][i] - cy - my - ry;
+    f2 += ex * ex + ey * ey;
+    al2 += ex * rx + ey * ry;
+    n02 += rx * rx + ry * ry;
+  }
+  const double k2 = n02 > 0 ? al2 / n02 : 0;
+  d.shape_disorder = std::sqrt(std::max(0.0, f2 - k2 * al2) / double(h.size())) / dx;
   double r, srr, stt;
   polar_stress(h, centre, cx, cy, r, srr, stt);
   d.centre_rr = srr / exact.sigma_ref();
