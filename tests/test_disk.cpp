@@ -177,8 +177,10 @@ DiskRun spin(const std::vector<std::string>& ov, Edge edge, long steps, int ever
 // prescription; an edge without one is not free): the corrected gradient of a uniform stress is
 // zero, so nothing pulls the particles inward; they fly on their tangents and the disk takes the
 // uniform isotropic strain of free flight, ε = (Ωt)²/2, so σ = E ε/(1 − ν) everywhere (plane
-// stress). Measured (rings 5): 32.16 σ_ref against 33.27 after 30 steps (3.3 %), 130.8 against
-// 133.1 after 60 (1.7 %); energy is not conserved either (+3.1 % in 60 steps).
+// stress). Measured (rings 5, the scene's step2_geometry = "midpoint"): 33.2674 σ_ref against
+// 33.2686 after 30 steps, 133.055 against 133.074 after 60 (0.04 % and 0.01 %; with the step-2
+// geometry at tⁿ: 32.16 and 130.8, 3.3 % and 1.7 %); energy is not conserved either (+3.2 % in
+// 60 steps).
 TEST(SpinningDisk, WithoutBoundaryGroupsTheEdgeIsNotFree) {
   const DiskRun run = spin({"particles.rings=5"}, Edge::None, 60, 30);
   ASSERT_TRUE(run.failure.empty()) << run.failure;
@@ -195,9 +197,10 @@ TEST(SpinningDisk, WithoutBoundaryGroupsTheEdgeIsNotFree) {
 // A stress-free edge the Solver can impose itself (σ = 0 on the outer ring, with §5.2): over the
 // first 1050 steps (0.03 s, 4.8 % of a revolution, about 50 breathing periods R/c_d) the disk
 // conserves angular momentum and energy and its stress oscillates about the steady centrifugal
-// solution. Measured (rings 5, κ = 1.8 of the scene, samples every 50 steps): max |ΔL/L0| 3.0e-5
-// (bound 1e-4), max |ΔE/E0| 3.0e-5 (1e-3), max |σ|/σ_ref 1.77 (2.5), mean centre σ_rr/σ_ref
-// 1.16 (steady: 1; the mean of 21 samples of a breathing oscillation).
+// solution. Measured (rings 5, κ = 1.8 and midpoint step-2 geometry of the scene, samples every
+// 50 steps): max |ΔL/L0| 1.1e-5 (bound 1e-4), max |ΔE/E0| 2.9e-5 (1e-3), max |σ|/σ_ref 1.82
+// (2.5), mean centre σ_rr/σ_ref 1.20 (steady: 1; the mean of 21 samples of a breathing
+// oscillation). With the geometry at tⁿ: 3.0e-5, 3.0e-5, 1.77, 1.16.
 TEST(SpinningDisk, ZeroStressEdgeHoldsTheDiskOverTheFirstBreathingPeriods) {
   const DiskRun run = spin({"particles.rings=5"}, Edge::Zero, 1050, 50);
   ASSERT_TRUE(run.failure.empty()) << run.failure;
@@ -280,7 +283,7 @@ TEST(OutwardEdge, RimNeighboursAndInteriorParticlesRejected) {
 // DISABLED_OneRevolution). Without "midpoint" the disk drifts outward by πΩΔt of its radius per
 // revolution and |ΔE/E0| is 9.5e-4; with the old σ = 0 edge |ΔL/L0| was 4.1e-4.
 TEST(SpinningDisk, OneRevolutionConservesAndStaysBounded) {
-  const std::vector<std::string> ov{"particles.rings=10", "time.step2_geometry=\"midpoint\""};
+  const std::vector<std::string> ov{"particles.rings=10"};  // the scene's midpoint geometry
   const Scene scene = load_scene(DISK, ov);
   const InitialState init = build_initial_state(scene);
   const double dt = scene_dt(scene, init.min_spacing);
@@ -305,7 +308,7 @@ TEST(SpinningDisk, OneRevolutionConservesAndStaysBounded) {
 // 1.6e-6, |ΔE/E0| 4.0e-6, disorder 1.9e-4 → 1.15e-3 Δx. κ = 2.4: an edge mode blows the run up
 // (rings 5 at 0.17 revolution, rings 10 at 0.1).
 TEST(SpinningDisk, DISABLED_OneRevolution) {
-  const std::vector<std::string> ov{"particles.rings=10", "time.step2_geometry=\"midpoint\""};
+  const std::vector<std::string> ov{"particles.rings=10"};  // the scene's midpoint geometry
   const Scene scene = load_scene(DISK, ov);
   const InitialState init = build_initial_state(scene);
   const double dt = scene_dt(scene, init.min_spacing);
