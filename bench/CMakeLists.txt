@@ -10,6 +10,9 @@ target_link_libraries(bench_step PRIVATE tsph_bench_main)
 
 add_executable(bench_ceilings bench_ceilings.cpp)
 target_link_libraries(bench_ceilings PRIVATE tsph_bench_main)
+# The FMA ceiling must fuse its multiply-adds: undo the engine's -ffp-contract=off (CMakeLists.txt).
+# (A source-file option comes after the target's and its dependencies' on the command line.)
+set_source_files_properties(bench_ceilings.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=fast)
 
 if(TSPH_BUILD_TESTS)
   # Keep the benchmarks building and running: one small size as a test.

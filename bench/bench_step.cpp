@@ -212,7 +212,7 @@ tsph::Scene make_scene(int dim, long n) {
 struct Prepared {
   int dim = 0;
   long n = 0;
-  tsph::ParticleOrder order = tsph::ParticleOrder::Layout;
+  tsph::ParticleOrder order = tsph::ParticleOrder::Morton;
   tsph::Scene scene;
   tsph::InitialState init;
   double dt = 0;
@@ -227,9 +227,8 @@ const Prepared& prepared(int dim, long n, tsph::ParticleOrder order) {
     p->n = n;
     p->order = order;
     p->scene = make_scene(dim, n);
+    p->scene.particles.order = order;  // build_initial_state applies it
     p->init = tsph::build_initial_state(p->scene);
-    // The cell list's cell: the support radius.
-    tsph::reorder_particles(p->init, order, p->scene.kernel.support_ratio * p->scene.min_spacing());
     p->dt = p->scene.time.courant * p->init.min_spacing / p->scene.material.wave_speed();
     g_prepared = std::move(p);
   }
@@ -248,10 +247,10 @@ struct SolverBox : AnySolver {
 };
 std::unique_ptr<AnySolver> g_solver;
 
-// One point of the layout/loop-strategy knobs (README, Benchmarks): the default is
-// {Layout, Cached, Range}.
+// One point of the layout/loop-strategy knobs (README, Benchmarks): the default is the
+// engine's, {Morton, Cached, Range}.
 struct Knobs {
-  tsph::ParticleOrder order = tsph::ParticleOrder::Layout;
+  tsph::ParticleOrder order = tsph::ParticleOrder::Morton;
   tsph::LoopStrategy strategy;
   std::string name() const {
     return std::string(tsph::to_string(order)) + "/" + tsph::to_string(strategy.pairs) + "/" +
@@ -415,14 +414,14 @@ void add_config(long n) {
 // others read particle_steps_per_s.
 void add_knobs(long n) {
   std::vector<Knobs> points;
-  for (auto order : {tsph::ParticleOrder::Layout, tsph::ParticleOrder::Cells,
-                     tsph::ParticleOrder::Morton, tsph::ParticleOrder::Shuffled})
+  for (auto order : {tsph::ParticleOrder::Morton, tsph::ParticleOrder::Layout,
+                     tsph::ParticleOrder::Cells, tsph::ParticleOrder::Shuffled})
     points.push_back({order, {}});
   for (auto st : {tsph::LoopStrategy{tsph::PairStrategy::Cached, tsph::LoopPolicy::Team},
                   tsph::LoopStrategy{tsph::PairStrategy::Recomputed, tsph::LoopPolicy::Range},
                   tsph::LoopStrategy{tsph::PairStrategy::Recomputed, tsph::LoopPolicy::Team},
                   tsph::LoopStrategy{tsph::PairStrategy::CellWalk, tsph::LoopPolicy::Range}})
-    points.push_back({tsph::ParticleOrder::Layout, st});
+    points.push_back({tsph::ParticleOrder::Morton, st});
   for (const Knobs& k : points) {
     const std::string name = "Knobs2D/double/fixed/" + k.name() + "/N:" + std::to_string(n);
     auto* b = benchmark::RegisterBenchmark(name.c_str(), [n, k](benchmark::State& st) {

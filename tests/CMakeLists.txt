@@ -175,12 +175,14 @@ endif()
 
 # BEGIN tensile
 # Tensile-instability baselines and the spinning disk (docs/stability/tensile.md): one run each
-# on 2 threads (the cases are small end-to-end runs, not per-backend unit tests).
+# (the cases are small end-to-end runs, not per-backend unit tests). The disk's revolution is
+# 42 000 steps of 347 particles: one thread, since two only wait for each other at that size.
 foreach(t tensile disk)
   add_executable(unit_${t} test_main.cpp test_${t}.cpp)
   target_link_libraries(unit_${t} PRIVATE tsph::engine GTest::gtest)
   target_compile_definitions(unit_${t} PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  add_test(NAME unit_${t} COMMAND unit_${t} --kokkos-threads=2)
-  set_tests_properties(unit_${t} PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
 endforeach()
+add_test(NAME unit_tensile COMMAND unit_tensile --kokkos-threads=2)
+add_test(NAME unit_disk COMMAND unit_disk --kokkos-threads=1)
+set_tests_properties(unit_tensile unit_disk PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
 # END tensile

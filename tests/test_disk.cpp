@@ -74,8 +74,10 @@ TEST(DiskLayout, RingsTriangulateTheDiskWithoutOutsideCells) {
 }
 
 TEST(DiskLayout, JitterMovesInteriorParticlesOnly) {
-  const Scene scene = load_scene(DISK, {"particles.jitter=0.2", "particles.rings=4"});
-  const Scene plain = load_scene(DISK, {"particles.rings=4"});
+  // Particle i of both layouts is the same particle only in the layout's own order.
+  const Scene scene = load_scene(
+      DISK, {"particles.jitter=0.2", "particles.rings=4", "particles.order=\"layout\""});
+  const Scene plain = load_scene(DISK, {"particles.rings=4", "particles.order=\"layout\""});
   const InitialState a = build_initial_state(scene), b = build_initial_state(plain);
   ASSERT_EQ(a.size(), b.size());
   double moved_inside = 0, moved_edge = 0;

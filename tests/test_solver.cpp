@@ -203,6 +203,9 @@ void compare_with_reference(const Scene& base) {
   Scene scene = base;
   scene.effects.moving_particles = Effects::moving_particles;
   scene.effects.jaumann = Effects::jaumann;
+  // The layout's order, as the reference numbers its particles: its brute-force sums then run
+  // in nearly the engine's order. Other orders are the same run to round-off (ParticleOrders).
+  scene.particles.order = tsph::ParticleOrder::Layout;
   const int steps = 50;
   const auto init = tsph::build_initial_state(scene);
   tsph::reference::RefMesh mesh;
@@ -352,9 +355,11 @@ TEST(LoopStrategies, UnsupportedCombinationsAreRefused) {
 // A run in another particle order is the same run renumbered (to round-off: the neighbour sums
 // run in another order); the orders really differ from the layout's.
 template <int Dim>
-void compare_orders(const Scene& scene) {
+void compare_orders(const Scene& base) {
   using Fx = E<true, true>;
   const int steps = 50;
+  Scene scene = base;
+  scene.particles.order = tsph::ParticleOrder::Layout;
   const auto init = tsph::build_initial_state(scene);
   const auto ref = run_with<Dim, Fx, Kokkos::Serial>(scene, init, {}, steps);
   const char** names = Dim == 1 ? FIELD_NAMES_1D : FIELD_NAMES_2D;

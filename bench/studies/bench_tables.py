@@ -168,7 +168,7 @@ def main():
                 return v
         return None
     knob_names = sorted({k.split("/")[3] + "/" + k.split("/")[4] + "/" + k.split("/")[5]
-                         for k in kn}, key=lambda x: (x != "layout/cached/range", x))
+                         for k in kn}, key=lambda x: (x != "morton/cached/range", x))
     krow = ["| particle order / pairs / loop policy | " +
             " | ".join(f"N = {n:,}: particle-steps/s (× default)" for n in ksizes) + " |",
             "|---|" + "---:|" * len(ksizes)]
@@ -176,7 +176,7 @@ def main():
         cells = []
         for n in ksizes:
             b = knob(kname, n)
-            d = knob("layout/cached/range", n)
+            d = knob("morton/cached/range", n)
             if not b:
                 cells.append("–")
                 continue
@@ -185,7 +185,7 @@ def main():
         krow.append(f"| {kname} | " + " | ".join(cells) + " |")
     with open(os.path.join(a.out, "knobs.md"), "w") as f:
         f.write(f"2D full step, fixed particles, κ = 2.4, double, 2 threads; each row changes one "
-                f"knob from the default (layout order, cached weights, RangePolicy); medians of "
+                f"knob from the engine's default (Morton order, cached weights, RangePolicy); medians of "
                 f"{reps} repetitions (`{k_cmd} …`).\n\n" + "\n".join(krow) + "\n")
     for name in ("neighbours.md", "ceilings.md", "step.md", "knobs.md"):
         print(open(os.path.join(a.out, name)).read())

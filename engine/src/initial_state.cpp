@@ -287,6 +287,10 @@ InitialState build_initial_state(const Scene& scene) {
       s.edge_next[i] = next[i];
     }
   }
+  // The order in memory (scene.hpp particles.order): the cell list's cell, R = κ Δx_min.
+  if (scene.particles.order != ParticleOrder::Layout)
+    reorder_particles(s, scene.particles.order, scene.kernel.support_ratio * scene.min_spacing(),
+                      scene.particles.seed);
   return s;
 }
 

@@ -394,7 +394,7 @@ ParticleLayout parse_particles(const TableReader& root, const Material& material
   const Context& c = root.context();
   const TableReader r(c, root.subtable("particles"), "particles",
                       {"shape", "origin_m", "size_m", "count", "jitter", "seed", "grading",
-                       "centre_m", "radius_m", "rings"});
+                       "centre_m", "radius_m", "rings", "order"});
   ParticleLayout p;
   const std::string shape = r.string("shape");
   if (shape == "line")
@@ -450,6 +450,18 @@ ParticleLayout parse_particles(const TableReader& root, const Material& material
     if (seed < 0 || seed > std::int64_t(std::numeric_limits<unsigned>::max()))
       r.fail("seed", "must be in [0, 4294967295], got " + std::to_string(seed));
     p.seed = unsigned(seed);
+    const std::string order = r.string("order", "morton");
+    if (order == "morton")
+      p.order = ParticleOrder::Morton;
+    else if (order == "cells")
+      p.order = ParticleOrder::Cells;
+    else if (order == "layout")
+      p.order = ParticleOrder::Layout;
+    else if (order == "shuffled")
+      p.order = ParticleOrder::Shuffled;
+    else
+      r.fail("order", "must be \"morton\", \"cells\", \"layout\" or \"shuffled\", got " +
+                          quoted(order));
   };
   if (p.shape == ParticleShape::Disk) {
     jitter_and_seed();

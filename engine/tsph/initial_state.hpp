@@ -63,15 +63,10 @@ void disk_layout(const ParticleLayout& layout, std::vector<double>& x, std::vect
 void boundary_neighbours(const Mesh& mesh, std::size_t n, std::vector<int>& prev,
                          std::vector<int>& next, const std::string& file, const std::string& key);
 
-/// Builds the initial state; throws SceneError for an empty group or conflicting prescriptions.
+/// Builds the initial state, in the scene's particles.order (cell side R = κ Δx_min); throws
+/// SceneError for an empty group or conflicting prescriptions.
 InitialState build_initial_state(const Scene& scene);
 
-/// Orders of the real particles in memory (the "sorted vs unsorted" knob of bench_step):
-///   Layout    as the layout generates them (rows of the lattice, x fastest; the default);
-///   Cells     by cell of a grid of side `cell` (rows of cells, x fastest), then layout order;
-///   Morton    by the Z-order (bit-interleaved) index of that grid's cell, then layout order;
-///   Shuffled  a random permutation (seed): the worst case for the caches.
-enum class ParticleOrder { Layout, Cells, Morton, Shuffled };
 const char* to_string(ParticleOrder o);
 
 /// Renumbers the real particles of `s` into `order` and the cells' vertices with them; the

@@ -23,6 +23,10 @@
 //   jitter = 0.0                              [0] random offset of interior particles, fraction
 //                                             of the spacing, in [0, 0.45)
 //   seed = 1                                  [1] of the jitter
+//   order = "morton" | "cells" | "layout"     ["morton"] the particles' order in memory (and in
+//           | "shuffled"                      the outputs): Z-order or rows of cells of side R,
+//                                             the layout's own (lattice rows), or random (seed);
+//                                             measured fastest: morton (README, Benchmarks)
 //   grading = 0.0                             [0] graded spacing along x:
 //                                             x = x0 + L[ξ + (g/2π) sin 2πξ], |g| < 1
 //   disk (instead of origin_m, size_m, count, grading; jitter and seed as above, the outer ring
@@ -162,6 +166,13 @@ struct Material {
 
 enum class ParticleShape { Line, Rectangle, Disk };
 
+/// Orders of the real particles in memory (reorder_particles, initial_state.hpp):
+///   Layout    as the layout generates them (lattice rows, x fastest);
+///   Cells     by cell of a grid of side R (rows of cells, x fastest), then layout order;
+///   Morton    by the Z-order (bit-interleaved) index of that grid's cell, then layout order;
+///   Shuffled  a random permutation (seed): the worst case for the caches.
+enum class ParticleOrder { Layout, Cells, Morton, Shuffled };
+
 struct ParticleLayout {
   ParticleShape shape = ParticleShape::Line;
   std::array<double, 2> origin{0, 0};  // m
@@ -170,6 +181,7 @@ struct ParticleLayout {
   double jitter = 0;                   // fraction of the spacing
   unsigned seed = 1;
   double grading = 0;
+  ParticleOrder order = ParticleOrder::Morton;
   int rings = 0;  // disk: rings around the centre; origin/size/count hold its bounding square
                   // with count = 2 rings + 1, so spacing() is R/rings on both axes
   int dim() const { return shape == ParticleShape::Line ? 1 : 2; }
