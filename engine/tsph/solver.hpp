@@ -823,7 +823,7 @@ class Solver {
       }
     };
     const auto finish = KOKKOS_LAMBDA(const int i, Sums sums) {
-          captures(traction, nu_bar, e_bar, full, rx, edges, midpoint);
+          captures(traction, nu_bar, e_bar, full, rx, edges, midpoint, dt);
           auto& fv = sums.fv;
           auto& fs = sums.fs;
           auto& gv = sums.gv;
