@@ -7,6 +7,11 @@ target_include_directories(bench_neighbours PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
 add_executable(bench_step bench_step.cpp)
 target_link_libraries(bench_step PRIVATE tsph_bench_main)
+# The serial reference (tests/reference) for scale, when the tests are built.
+if(TARGET tsph_reference)
+  target_link_libraries(bench_step PRIVATE tsph_reference)
+  target_compile_definitions(bench_step PRIVATE TSPH_BENCH_REFERENCE=1)
+endif()
 
 add_executable(bench_ceilings bench_ceilings.cpp)
 target_link_libraries(bench_ceilings PRIVATE tsph_bench_main)

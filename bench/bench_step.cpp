@@ -79,6 +79,9 @@
 #include "tsph/initial_state.hpp"
 #include "tsph/scene.hpp"
 #include "tsph/solver.hpp"
+#ifdef TSPH_BENCH_REFERENCE
+#include "reference/reference_solver.hpp"
+#endif
 
 namespace {
 
@@ -243,7 +246,7 @@ template <class S>
 struct SolverBox : AnySolver {
   S solver;
   SolverBox(const tsph::Scene& s, const tsph::InitialState& i, double dt, tsph::LoopStrategy st)
-      : solver(s, i, dt, Exec(), st) {}
+      : solver(s, i, dt, {}, st) {}
 };
 std::unique_ptr<AnySolver> g_solver;
 
@@ -337,12 +340,12 @@ Work work_of(Phase phase, double n_real, double n_virt, double pairs_total) {
   return Work{};
 }
 
-template <int Dim, class Scalar, bool Moving>
+template <int Dim, class Scalar, bool Moving, class Space = Exec>
 void bench(benchmark::State& state, long n, Phase phase, const Knobs& knobs = Knobs()) {
   using Effects = tsph::EffectSet<Moving, Moving>;
-  using S = tsph::Solver<Dim, Scalar, Effects, Exec>;
+  using S = tsph::Solver<Dim, Scalar, Effects, Space>;
   const std::string key = std::to_string(Dim) + (sizeof(Scalar) == 8 ? "d" : "f") +
-                          (Moving ? "m" : "x") + std::to_string(n) + knobs.name();
+                          (Moving ? "m" : "x") + std::to_string(n) + knobs.name() + Space::name();
   S& solver = solver_for<S>(key, Dim, n, knobs);
   const double n_real = double(solver.real_count()), n_virt = double(solver.virtual_count()),
                pairs = double(solver.pair_count());
@@ -373,7 +376,7 @@ void bench(benchmark::State& state, long n, Phase phase, const Knobs& knobs = Kn
   }
   if (phase == Phase::Full || phase == Phase::Step2) solver.check_finite();  // still sane
   const double c = double(calls);
-  state.counters["threads"] = double(Exec().concurrency());
+  state.counters["threads"] = double(Space().concurrency());
   state.counters["real"] = n_real;
   state.counters["virtual"] = n_virt;
   state.counters["pairs"] = work.pairs;
@@ -432,6 +435,66 @@ void add_knobs(long n) {
   }
 }
 
+// For scale: the full step on Kokkos Serial (one core, no threading runtime), and the serial
+// reference (tests/reference: plain C++ and Eigen, brute-force neighbours) at small N:
+//   SerialStep2D/double/fixed/full_step/N:<n>, Reference2D/double/fixed/full_step/N:<n>
+void add_serial(long n) {
+  const std::string name = "SerialStep2D/double/fixed/full_step/N:" + std::to_string(n);
+  auto* b = benchmark::RegisterBenchmark(name.c_str(), [n](benchmark::State& st) {
+    bench<2, double, false, Kokkos::Serial>(st, n, Phase::Full);
+  });
+  b->UseManualTime()->Unit(n >= 100000 ? benchmark::kMillisecond : benchmark::kMicrosecond);
+  b->MinTime(0.1);
+}
+
+#ifdef TSPH_BENCH_REFERENCE
+// One iteration: run_reference for STEPS steps and for 0 steps (its set-up: brute-force
+// neighbours and weights, once per call); the difference is the time of STEPS steps.
+void bench_reference(benchmark::State& state, long n) {
+  constexpr int STEPS = 5;
+  const Prepared& p = prepared(2, n, tsph::ParticleOrder::Morton);
+  tsph::reference::RefState r;
+  const auto& in = p.init;
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    r.x.push_back({in.x[i], in.y[i]});
+    r.v.push_back({in.field[int(tsph::Component::VelocityX)][i],
+                   in.field[int(tsph::Component::VelocityY)][i]});
+    r.u.push_back({0, 0});
+    r.sigma.push_back({in.field[int(tsph::Component::StressXX)][i],
+                       in.field[int(tsph::Component::StressYY)][i],
+                       in.field[int(tsph::Component::StressXY)][i]});
+  }
+  r.mass = in.mass;
+  r.volume = in.volume;
+  tsph::reference::RefMesh mesh;
+  mesh.cells = in.mesh.cells;
+  double elapsed = 0;
+  long calls = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(tsph::reference::run_reference(p.scene, r, mesh, p.dt, 0));
+    const auto t1 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(tsph::reference::run_reference(p.scene, r, mesh, p.dt, STEPS));
+    const auto t2 = std::chrono::steady_clock::now();
+    const double dt = std::chrono::duration<double>((t2 - t1) - (t1 - t0)).count();
+    state.SetIterationTime(dt > 0 ? dt : 1e-9);
+    elapsed += dt;
+    calls += STEPS;
+  }
+  state.counters["real"] = double(in.size());
+  state.counters["particle_steps_per_s"] = double(in.size()) * double(calls) / elapsed;
+  state.counters["s_per_particle_step"] = elapsed / (double(in.size()) * double(calls));
+}
+
+void add_reference(long n) {
+  const std::string name = "Reference2D/double/fixed/full_step/N:" + std::to_string(n);
+  auto* b = benchmark::RegisterBenchmark(name.c_str(),
+                                         [n](benchmark::State& st) { bench_reference(st, n); });
+  b->UseManualTime()->Unit(benchmark::kMillisecond);
+  b->MinTime(0.1);
+}
+#endif
+
 const bool registered = [] {
   for (long n : {1000L, 10000L, 100000L, 1000000L}) {
     add_config<2, double>(n);
@@ -447,6 +510,10 @@ const bool registered = [] {
     add_config<1, float>(n);
   }
   for (long n : {1000L, 10000L, 100000L, 1000000L}) add_knobs(n);
+  for (long n : {1000L, 10000L, 100000L}) add_serial(n);
+#ifdef TSPH_BENCH_REFERENCE
+  for (long n : {1000L, 10000L}) add_reference(n);
+#endif
   return true;
 }();
 

@@ -3,7 +3,7 @@
 
     ./tsph study bench-tables [--out DIR] [--reps N] [--quick]
 
-DIR (default docs/bench/) receives neighbours.md, step.md, ceilings.md, knobs.md and the raw JSON of every
+DIR (default docs/bench/) receives neighbours.md, step.md, ceilings.md, knobs.md, scale.md and the raw JSON of every
 run (*.json). The machine is shared and noisy: every figure is the median of --reps repetitions
 (default 3), and the tables show ratios beside the absolute rates. --quick: N ≤ 10^4, 1 repetition
 (a smoke run, seconds).
@@ -187,7 +187,28 @@ def main():
         f.write(f"2D full step, fixed particles, κ = 2.4, double, 2 threads; each row changes one "
                 f"knob from the engine's default (Morton order, cached weights, RangePolicy); medians of "
                 f"{reps} repetitions (`{k_cmd} …`).\n\n" + "\n".join(krow) + "\n")
-    for name in ("neighbours.md", "ceilings.md", "step.md", "knobs.md"):
+    # --- for scale: Kokkos Serial and the serial reference (small N) --------------------------
+    sc, sc_cmd = run(os.path.join(bench, "bench_step"),
+                     "(SerialStep2D|Reference2D)/double/fixed/full_step/N:(1000|10000|100000)/", 1,
+                     reps, os.path.join(a.out, "scale.json"))
+    srow = ["| N (2D) | serial reference | Kokkos Serial | OpenMP, 1 thread | OpenMP, 2 threads |",
+            "|---:|---:|---:|---:|---:|"]
+    for n in (1000, 10000, 100000):
+        ref_b = find(sc, "Reference2D", f"N:{n}/")
+        ser_b = find(sc, "SerialStep2D", f"N:{n}/")
+        o1 = find(st[1], "double/fixed/full_step", f"N:{n}/")
+        o2 = find(st[2], "double/fixed/full_step", f"N:{n}/")
+        if not ser_b:
+            continue
+        srow.append(f"| {int(ser_b['real']):,} | {g(ref_b and ref_b['particle_steps_per_s'])} | "
+                    f"{g(ser_b['particle_steps_per_s'])} | {g(o1 and o1['particle_steps_per_s'])} | "
+                    f"{g(o2 and o2['particle_steps_per_s'])} |")
+    with open(os.path.join(a.out, "scale.md"), "w") as f:
+        f.write(f"Real-particle steps per second of the 2D full step (fixed particles, double): the "
+                f"serial reference (tests/reference: plain C++ and Eigen, brute-force neighbours; "
+                f"its set-up excluded), Kokkos Serial, Kokkos OpenMP; medians of {reps} "
+                f"repetitions (`{sc_cmd} …`).\n\n" + "\n".join(srow) + "\n")
+    for name in ("neighbours.md", "ceilings.md", "step.md", "knobs.md", "scale.md"):
         print(open(os.path.join(a.out, name)).read())
 
 
