@@ -68,25 +68,23 @@ struct PairSums {
     for (int c = 0; c < NS; ++c)
       for (int b = 0; b < Dim; ++b) gs[c][b] = 0;
   }
-  KOKKOS_INLINE_FUNCTION PairSums& operator+=(const PairSums& o) {
-    for (int d = 0; d < Dim; ++d) fv[d] += o.fv[d];
-    for (int c = 0; c < NS; ++c) fs[c] += o.fs[c];
-    frho += o.frho;
+  /// to += from, field by field: one body for both joins (Kokkos' CUDA reduction needs the
+  /// volatile one).
+  template <class To, class From>
+  KOKKOS_INLINE_FUNCTION static void accumulate(To& to, const From& from) {
+    for (int d = 0; d < Dim; ++d) to.fv[d] += from.fv[d];
+    for (int c = 0; c < NS; ++c) to.fs[c] += from.fs[c];
+    to.frho += from.frho;
     for (int a = 0; a < Dim; ++a)
-      for (int b = 0; b < Dim; ++b) gv[a][b] += o.gv[a][b];
+      for (int b = 0; b < Dim; ++b) to.gv[a][b] += from.gv[a][b];
     for (int c = 0; c < NS; ++c)
-      for (int b = 0; b < Dim; ++b) gs[c][b] += o.gs[c][b];
+      for (int b = 0; b < Dim; ++b) to.gs[c][b] += from.gs[c][b];
+  }
+  KOKKOS_INLINE_FUNCTION PairSums& operator+=(const PairSums& o) {
+    accumulate(*this, o);
     return *this;
   }
-  KOKKOS_INLINE_FUNCTION void operator+=(const volatile PairSums& o) volatile {
-    for (int d = 0; d < Dim; ++d) fv[d] += o.fv[d];
-    for (int c = 0; c < NS; ++c) fs[c] += o.fs[c];
-    frho += o.frho;
-    for (int a = 0; a < Dim; ++a)
-      for (int b = 0; b < Dim; ++b) gv[a][b] += o.gv[a][b];
-    for (int c = 0; c < NS; ++c)
-      for (int b = 0; b < Dim; ++b) gs[c][b] += o.gs[c][b];
-  }
+  KOKKOS_INLINE_FUNCTION void operator+=(const volatile PairSums& o) volatile { accumulate(*this, o); }
 };
 
 /// Stored weights. f(source, a, g̃) for every pair of target t.
