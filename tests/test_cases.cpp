@@ -7,7 +7,7 @@
 //   vibrating bar, κ = 2.4, N = 51:   σ 0.0981 %,   u 0.1359 %            (method.md: 0.46 / 0.63)
 //   vibrating bar, float, N = 201:    σ 4.25e-5 %,  u 0.002035 %
 //   shock bar, C = 1.02:              diverges: stopped by the engine's runaway-energy guard at
-//                                     step 140 (status "failed"); before that guard existed it ran
+//                                     step 90 (status "failed"); before that guard existed it ran
 //                                     all 393 steps, status "ok", masked 1.46e11 %
 // The runs are deterministic, so the bands below are not noise margins: a factor 1.5 either way
 // around the measured figure lets a legitimate change of a second-order detail through (e.g. how
@@ -16,8 +16,11 @@
 // an error that suddenly drops by orders of magnitude means the comparison became vacuous.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <string>
 #include <vector>
 
@@ -64,6 +67,39 @@ double error(const nlohmann::json& summary, const std::string& key) {
   return summary.at("errors").value(key, -1.0);
 }
 
+/// energy.csv of a run: rows of (t, kinetic, strain, total, boundary_work).
+std::vector<std::vector<double>> energy_rows(const std::string& dir) {
+  std::ifstream in(fs::path(TSPH_BINARY_DIR) / "cases_out" / dir / "energy.csv");
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "t,kinetic,strain,total,boundary_work");
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::vector<double> r;
+    std::size_t at = 0;
+    while (at <= line.size()) {
+      const std::size_t comma = std::min(line.find(',', at), line.size());
+      r.push_back(std::stod(line.substr(at, comma - at)));
+      at = comma + 1;
+    }
+    EXPECT_EQ(r.size(), 5u) << line;
+    rows.push_back(r);
+  }
+  EXPECT_GT(rows.size(), 1u);
+  return rows;
+}
+
+/// Largest |E(t) − E(0) − W(t)| over the run, relative to the largest E: the energy balance
+/// against the work of the boundary tractions (Solver::boundary_power).
+double energy_imbalance(const std::vector<std::vector<double>>& rows) {
+  double worst = 0, scale = 0;
+  for (const auto& r : rows) {
+    worst = std::max(worst, std::abs(r[3] - rows[0][3] - r[4]));
+    scale = std::max(scale, r[3]);
+  }
+  return worst / scale;
+}
+
 /// measured/1.5 ≤ value ≤ 1.5·measured (see the header comment).
 void expect_near_measured(double value, double measured, const std::string& what) {
   EXPECT_GE(value, measured / 1.5) << what;
@@ -83,6 +119,16 @@ TEST(Cases, ShockBarCompactIsExact) {
   const double unmasked = error(s, "stress_at_end");
   EXPECT_GT(unmasked, 9.5);
   EXPECT_LT(unmasked, 10.5);
+  // The work of the driven end, W = ∫ (σn)·v dt, against the exact ρ c v0² T = 1e5 J/m² of a
+  // pulse v0 = 10 m/s for T = 2.5 ms into ρc = 4e5 kg/(m² s). Measured: W = 98000 (the
+  // trapezoid rule in time gives the pulse's switching on and off half a step each), E(T) =
+  // 99000, largest |E − E(0) − W| / E 0.51 %.
+  const auto e = energy_rows("shock_bar");
+  std::cout << "[ measured ] shock bar: W " << e.back()[4] << ", E " << e.back()[3]
+            << ", max |E - E0 - W| / E " << energy_imbalance(e) << "\n";
+  EXPECT_NEAR(e.back()[4] / 1e5, 1.0, 0.03);
+  EXPECT_NEAR(e.back()[3] / 1e5, 1.0, 0.015);
+  EXPECT_LT(energy_imbalance(e), 0.01);
 }
 
 TEST(Cases, ShockBarAboveCourantOneIsRefused) {
@@ -108,14 +154,17 @@ TEST(Cases, ShockBarAboveCourantOneIsRefused) {
 
 TEST(Cases, ShockBarAboveCourantOneDivergesWhenAllowed) {
   // With allow_unstable = true the run goes ahead and diverges. Measured: the runaway-energy
-  // guard stops it at step 140 of 393 (total energy 2.0e9 J/m² against the bound 1e5); a run
-  // that goes to the end must instead show the divergence in its errors.
+  // guard stops it at step 90 of 393 (total energy 1.78e6 J/m² against the bound 1.0e6 = 10 ×
+  // (E(0) + the work done by the driven end so far); with the earlier velocity-scale bound,
+  // 1e5 × the body's kinetic energy at 10 m/s, at step 140, 2.0e9 J/m²); a run that goes to the
+  // end must instead show the divergence in its errors.
   const auto scene =
       tsph::load_scene(case_path("shock_bar"), {"time.courant=1.02", "allow_unstable=true"});
   const auto s = run_case(scene, "shock_bar_c1.02");
   if (s.at("status") == "failed") {
     EXPECT_LT(s.at("steps").get<long>(), 393) << "failed, yet ran to the end";
-    EXPECT_NE(s.at("message").get<std::string>().find("energy"), std::string::npos)
+    EXPECT_NE(s.at("message").get<std::string>().find("work done by the boundaries"),
+              std::string::npos)
         << s.at("message");
   } else {
     EXPECT_EQ(s.at("status"), "ok");
@@ -142,11 +191,18 @@ TEST(Cases, CrackHalfModelBothExtractions) {
   EXPECT_LT(error(s, "K_J_normalised"), 1.0);
   EXPECT_LT(error(s, "K_J_normalised"), error(s, "K_normalised"));
   EXPECT_LT(s.at("extra").at("K_J_before_0.95tc_max_abs").get<double>(), 0.05);
+  // Energy balance against the work of the load on the crack face: measured largest
+  // |E − E(0) − W| / E 0.25 % (E(3.3 t_c) = 5.61e7 J/m, W = 5.61e7).
+  const auto e = energy_rows("crack_half");
+  std::cout << "[ measured ] crack half model: W " << e.back()[4] << ", E " << e.back()[3]
+            << ", max |E - E0 - W| / E " << energy_imbalance(e) << "\n";
+  EXPECT_GT(e.back()[4], 0.9 * e.back()[3]);
+  EXPECT_LT(energy_imbalance(e), 0.01);
 }
 
 TEST(Cases, GuardIntervalComesFromTheScene) {
   // output.guard_every sets the steps between blow-up checks: the diverging C = 1.02 run (caught
-  // at step 140 with the default 10) is caught at a multiple of 50 with guard_every = 50.
+  // at step 90 with the default 10) is caught at a multiple of 50 with guard_every = 50.
   const auto scene = tsph::load_scene(
       case_path("shock_bar"),
       {"time.courant=1.02", "allow_unstable=true", "output.guard_every=50"});
@@ -184,6 +240,12 @@ TEST(Cases, VibratingBarCompact) {
   EXPECT_EQ(s.at("steps"), 100);
   expect_near_measured(error(s, "stress"), 2.869e-7, "σ error, N = 201, κ = 1.2 (%)");
   expect_near_measured(error(s, "displacement"), 2.037e-3, "u error, N = 201, κ = 1.2 (%)");
+  // Fixed ends (v = 0): the boundaries do no work, exactly; the energy stays E(0) (measured
+  // largest |E − E(0)| / E 4.7e-9 over the 100 steps).
+  const auto e = energy_rows("vibrating_bar");
+  std::cout << "[ measured ] vibrating bar: max |E - E0 - W| / E " << energy_imbalance(e) << "\n";
+  for (const auto& r : e) EXPECT_EQ(r[4], 0.0) << "t = " << r[0];
+  EXPECT_LT(energy_imbalance(e), 1e-7);
 }
 
 TEST(Cases, VibratingBarWideSupportCoarse) {

@@ -389,4 +389,46 @@ TEST(ParticleOrders, Bar1DIsTheSameRunRenumbered) { compare_orders<1>(bar_scene(
 TEST(ParticleOrders, Plate2DIsTheSameRunRenumbered) { compare_orders<2>(plate_scene(tsph::FiChoice::LinearExact)); }
 TEST(ParticleOrders, DiskOutwardEdgeIsTheSameRunRenumbered) { compare_orders<2>(midpoint(disk_scene())); }
 
+tsph::SpaceFunction linear(double c0, double cx, double cy) {
+  tsph::SpaceFunction f;
+  f.kind = tsph::SpaceFunction::Kind::Linear;
+  f.value = c0;
+  f.vector = {cx, cy};
+  return f;
+}
+
+// Solver::boundary_power() = ∮ (σ n)·v dA over the cells' boundary facets. For a uniform σ and
+// a linear v it equals ∫ σ:∇v dV exactly (divergence theorem; the trapezoid rule is exact for a
+// linear v on a straight edge), whatever the particles inside: a jittered plate, both diagonals,
+// the outline's orientation and the normals' signs are all checked by one number.
+TEST(BoundaryPower, PlateUniformStressLinearVelocityIsExact) {
+  Scene s = plate_scene(tsph::FiChoice::LinearExact);
+  s.boundaries.clear();
+  const double a = 0.3, b = -0.7, d = 1.1, sxx = 5, syy = -2, sxy = 3;
+  s.initial[int(Component::VelocityX)] = linear(0.4, a, d);
+  s.initial[int(Component::VelocityY)] = linear(-0.2, 0.5, b);
+  s.initial[int(Component::StressXX)] = linear(sxx, 0, 0);
+  s.initial[int(Component::StressYY)] = linear(syy, 0, 0);
+  s.initial[int(Component::StressXY)] = linear(sxy, 0, 0);
+  const auto init = tsph::build_initial_state(s);
+  tsph::Solver<2, double, E<false, false>, Kokkos::Serial> solver(s, init, s.time.dt);
+  // σ:∇v = σxx ∂x vx + σxy (∂y vx + ∂x vy) + σyy ∂y vy, over the 0.8 × 0.6 plate.
+  const double exact = (sxx * a + sxy * (d + 0.5) + syy * b) * 0.8 * 0.6;
+  EXPECT_NEAR(solver.boundary_power(), exact, 1e-12 * std::abs(exact));
+  const auto on = solver.on_boundary();
+  EXPECT_EQ(std::count(on.begin(), on.end(), 1), 2 * (9 + 7) - 4);  // the outline's particles
+}
+
+TEST(BoundaryPower, BarUniformStressLinearVelocityIsExact) {
+  Scene s = bar_scene(tsph::FiChoice::LinearExact);
+  s.boundaries.clear();
+  s.initial[int(Component::VelocityX)] = linear(0.1, 0.25, 0);
+  s.initial[int(Component::StressXX)] = linear(-4, 0, 0);
+  const auto init = tsph::build_initial_state(s);
+  tsph::Solver<1, double, E<false, false>, Kokkos::Serial> solver(s, init, s.time.dt);
+  EXPECT_NEAR(solver.boundary_power(), -4 * 0.25 * 2.0, 1e-13);  // σ (v(2) − v(0))
+  const auto on = solver.on_boundary();
+  EXPECT_EQ(std::count(on.begin(), on.end(), 1), 2);
+}
+
 }  // namespace

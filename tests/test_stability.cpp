@@ -191,7 +191,9 @@ TEST(LongRun, WideSupportInsideVonNeumannLimitIsCaught) {
   // (method.md §7, an infinite lattice). Measured, N = 51: at C = 1.0 the energy outside the first
   // mode grows exponentially (2.5e-8 E(0) at 100 periods, 1.4e-6 at 200, 4.2e-3 at 400, mode 7,
   // about 4e-4 per step; `./tsph study stability`, long_run_energy.csv); at C = 1.1 the runaway
-  // guard stops the run at step 7050, at C = 1.2 at step 1700, at C = 1.3 at step 670. Asserted:
+  // guard (10 × (E(0) + boundary work); the fixed ends do none) stops the run at step 5380, at
+  // C = 1.2 at step 1300, at C = 1.3 at step 510 (the earlier velocity-scale bound: 7050, 1700,
+  // 670). Asserted:
   // C = 1.2 fails (status "failed", guard message) within 100 periods (8334 steps).
   // allow_unstable: the engine refuses C above its measured limit (1.02 at κ = 2.4).
   const auto scene = tsph::load_scene(
@@ -275,8 +277,9 @@ TEST(UnevenParticles, JitteredPlateUnstableLayoutIsCaught) {
   // Failure shown: the same plate with seed 2 (jitter 0.1) is unstable at any Courant number
   // tried: total energy 3.6 E_in at 45.6 ms with C = 0.8, 1.08 E_in with C = 0.4, growing
   // exponentially from a particle next to the driven left edge (real particle 288, initially at
-  // (0.023, 0.177)). Run to 0.2 s the runaway-energy guard stops it: measured at step 1040 of
-  // 2191. Asserted: status "failed" with the guard's message, and more than E_in before that
+  // (0.023, 0.177)). Run to 0.2 s the runaway-energy guard stops it: measured at step 670 of
+  // 2191 (892.7 J/m against 10 × (2.45 + 81.7 done by the driven edge); the earlier
+  // velocity-scale bound: step 1040). Asserted: status "failed" with the guard's message, and more than E_in before that
   // (the 45.6 ms run: energy at the end > 1.5 E_in). When the instability is cured, this test
   // fails and should become a stability test.
   const auto r = plane_wave({"particles.jitter=0.1", "particles.seed=2"}, "plate_j0.1_seed2");
@@ -292,7 +295,9 @@ TEST(UnevenParticles, JitteredPlateUnstableLayoutIsCaught) {
 TEST(UnevenParticles, CompactStencilOnJitterIsCaught) {
   // Failure shown: κ = 1.2 reaches only nearest neighbours on a regular lattice; on a 10 %
   // jittered one the scheme is violently unstable. Measured: runaway guard at step 10 (the
-  // first check), total energy 9.4e27 J/m against the bound 2e6.
+  // first check), total energy 9.4e27 J/m against the bound 6.6e14 (the unsigned boundary work
+  // grows with the mode at the driven edge too, but linearly in its amplitude, the energy
+  // quadratically).
   const auto r =
       plane_wave({"particles.jitter=0.1", "kernel.support_ratio=1.2"}, "plate_j0.1_k1.2");
   EXPECT_EQ(r.summary.status, "failed");
@@ -343,8 +348,10 @@ TEST(StrongShock, MovingParticlesNoCrossingNoNaN) {
 
 TEST(StrongShock, CourantOneOnInitialSpacingIsCaught) {
   // Failure shown (method.md §6): C = 1 on the initial spacing is ≈ 1.05 on the compressed one.
-  // Measured: the run stops at step 74 (t = 3.7 ms), a virtual particle with no neighbours left
-  // (the unstable front has torn the layout apart), status "failed".
+  // Measured: the runaway-energy guard stops the run at step 70 (t = 3.5 ms; 2.2e6 J/m² against
+  // 10 × (E(0) + 9.86e4 of boundary work)), status "failed"; with the earlier velocity-scale
+  // bound it ran on to step 74, where a virtual particle had no neighbours left (the unstable
+  // front had torn the layout apart).
   const auto scene = tsph::load_scene(scene_path("shock_bar_strong"), {"time.courant=1.0"});
   const auto s = run(scene, "shock_bar_strong_c1");
   EXPECT_EQ(s.status, "failed");
@@ -396,12 +403,20 @@ TEST(CrackTip, HalfModelTenCrackTimes) {
   double max_e_over_w = 0, max_mode_stress = 0, max_mode_opening = 0, mode_stress_end = 0;
   double mode_opening_end = 0;
   bool finite = true;
+  // The same work from the engine's general measure (Solver::boundary_power over every boundary
+  // facet: the loaded top, the free faces, the symmetry line, the sides), trapezoid in time.
+  double w_engine = 0, p_last = solver.boundary_power(), max_w_mismatch = 0;
   for (long k = 1; k <= steps; ++k) {
     solver.step();
+    const double p = solver.boundary_power();
+    w_engine += 0.5 * dt * (p_last + p);
+    p_last = p;
     if (k % 5 && k != steps) continue;
     auto u = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), solver.displacement()[1]);
     double w = 0;
     for (const auto& [i, len] : top) w += scene.sif.sigma0 * u(i) * len;
+    if (solver.time() / sif.t_c() >= 1.5)
+      max_w_mismatch = std::max(max_w_mismatch, std::abs(w_engine - w) / w);
     const auto [kin, str] = solver.energy();
     finite = finite && std::isfinite(kin + str);
     const double tc = solver.time() / sif.t_c();
@@ -418,9 +433,11 @@ TEST(CrackTip, HalfModelTenCrackTimes) {
   }
   std::printf(
       "crack 10 t_c: max E/W %.5f, tip mode stress max %.4f end %.4f, opening max %.4f "
-      "end %.4f\n",
-      max_e_over_w, max_mode_stress, mode_stress_end, max_mode_opening, mode_opening_end);
+      "end %.4f; boundary work against σ0 ∫u_y: max relative difference %.3g\n",
+      max_e_over_w, max_mode_stress, mode_stress_end, max_mode_opening, mode_opening_end,
+      max_w_mismatch);
   EXPECT_TRUE(finite);
+  EXPECT_LT(max_w_mismatch, 1e-10);  // an identity: u advances by the trapezoid of v
   EXPECT_LE(max_e_over_w, 1.01);
   EXPECT_GT(max_e_over_w, 0.5) << "the load did no work?";
   EXPECT_LE(max_mode_stress, 0.25);

@@ -24,8 +24,12 @@ namespace tsph::detail {
 /// Above these the run warns that the scene seems to need moving-particles / jaumann.
 constexpr double STRAIN_WARNING = 0.01;            // 1 % strain
 constexpr double ROTATION_WARNING_RAD = M_PI / 180;  // 1 degree
-/// Runaway bound: velocities ENERGY_FACTOR times the scene's velocity scale, everywhere.
-constexpr double ENERGY_FACTOR = 100;
+/// Runaway bound: the total energy may reach ENERGY_FACTOR × (initial energy + the work the
+/// boundaries did, counted unsigned), where the boundaries' work is known (method.md §7).
+constexpr double ENERGY_FACTOR = 10;
+/// Where it is not (a prescribed particle off the outline), the bound of a body moving
+/// VELOCITY_FACTOR times the scene's velocity scale everywhere.
+constexpr double VELOCITY_FACTOR = 100;
 
 /// A time series kept as rows (for the errors and for checkpoints), written as CSV.
 struct Series {
@@ -99,7 +103,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     for (int d = 0; d < Dim; ++d) columns.push_back(p.name + ".displacement_" + axis[d]);
   }
   Series probes{"probes", columns, {}};
-  Series energy{"energy", {"t", "kinetic", "strain", "total"}, {}};
+  Series energy{"energy", {"t", "kinetic", "strain", "total", "boundary_work"}, {}};
   std::vector<std::pair<double, std::string>> pvd;  // snapshots written so far
   const std::filesystem::path out(opt.out_dir);
   if (opt.write_files) std::filesystem::create_directories(out / "snapshots");
@@ -200,16 +204,48 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
       probes.add(std::move(row));
     }
   };
+  // The work done by the boundaries, W = ∫ P dt with P = solver.boundary_power() (trapezoid
+  // rule in time, every step), and the unsigned W⁺ = ∫ |P| dt the runaway guard uses.
+  struct Work {
+    double w = 0, w_abs = 0, p = 0, t = 0, e0 = 0;
+  } work;
+  auto integrate_work = [&]() {
+    const double p = solver.boundary_power(), dt_k = solver.time() - work.t;
+    work.w += 0.5 * dt_k * (work.p + p);
+    work.w_abs += 0.5 * dt_k * (std::abs(work.p) + std::abs(p));
+    work.p = p;
+    work.t = solver.time();
+  };
   auto sample_energy = [&]() {
     auto [k, e] = solver.energy();
-    energy.add({solver.time(), k, e, k + e});
+    energy.add({solver.time(), k, e, k + e, work.w});
   };
 
-  // Runaway guard: the total energy may not exceed ENERGY_FACTOR² × the kinetic energy of the
-  // whole body moving at the scene's velocity scale (its largest initial or prescribed velocity,
-  // or stress / (ρc)). A stable run stays orders of magnitude below; an unstable mode grows
-  // exponentially and crosses it within a few dozen steps.
-  const double e_bound = [&]() {
+  // Runaway guard (method.md §7). A stable run has E(t) = E(0) + W(t) up to the scheme's error,
+  // so E ≤ E(0) + W⁺; the guard allows ENERGY_FACTOR times that. An unstable mode grows
+  // exponentially and crosses it within a few dozen steps. W is the work of the tractions on
+  // the outline and the crack faces: a particle with prescribed values inside the body (a
+  // driven inclusion) does work that W misses, and there the bound falls back to
+  // VELOCITY_FACTOR² × the kinetic energy of the whole body moving at the scene's velocity
+  // scale (its largest initial or prescribed velocity, or stress / (ρc)), and the run says so.
+  const std::size_t interior_prescribed = [&]() {
+    const auto on = solver.on_boundary();
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < init.size(); ++i) {
+      const int c = init.combination[i];
+      bool any = false;
+      if (c >= 0)
+        for (int k = 0; k < COMPONENTS; ++k) any = any || init.combinations[c].prescribes(Component(k));
+      n += any && !on[i];
+    }
+    return n;
+  }();
+  if (interior_prescribed > 0)
+    sum.warnings.push_back(std::to_string(interior_prescribed) +
+                           " particles with prescribed values lie inside the body, off its "
+                           "outline: the work they do is not counted, and the runaway-energy "
+                           "guard uses the coarser velocity-scale bound");
+  const double velocity_bound = [&]() {
     const double rho_c = scene.material.density * scene.material.wave_speed();
     double vs = 0;
     for (int k = 0; k < COMPONENTS; ++k) {
@@ -221,15 +257,23 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     }
     double volume = 0;
     for (double v : init.volume) volume += v;
-    return ENERGY_FACTOR * ENERGY_FACTOR * 0.5 * scene.material.density * volume * vs * vs;
+    return VELOCITY_FACTOR * VELOCITY_FACTOR * 0.5 * scene.material.density * volume * vs * vs;
   }();
   auto energy_guard = [&]() {
     const auto [k, e] = solver.energy();
-    if (!(k + e > e_bound)) return;
+    const double bound = interior_prescribed > 0 ? velocity_bound
+                                                 : ENERGY_FACTOR * (work.e0 + work.w_abs);
+    if (!(k + e > bound)) return;
     const auto [i, ei] = solver.most_energetic();
+    const std::string why =
+        interior_prescribed > 0
+            ? "the velocity-scale bound " + std::to_string(bound)
+            : "the bound " + std::to_string(bound) + " = " + std::to_string(int(ENERGY_FACTOR)) +
+                  " × (initial energy " + std::to_string(work.e0) +
+                  " + work done by the boundaries " + std::to_string(work.w_abs) + ")";
     throw RunFailure("runaway energy at step " + std::to_string(solver.step_count()) +
                      " (t = " + std::to_string(solver.time()) + " s): total energy " +
-                     std::to_string(k + e) + " exceeds the bound " + std::to_string(e_bound) +
+                     std::to_string(k + e) + " exceeds " + why +
                      "; largest at real particle " + std::to_string(i) + " at (" +
                      std::to_string(init.x[i]) + ", " + std::to_string(init.y[i]) +
                      ") initially, with energy " + std::to_string(ei) +
@@ -290,6 +334,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     }
     c.reals["pvd.times"] = times;
     c.text["pvd.files"] = files;
+    c.reals["run.boundary_work"] = {work.w, work.w_abs, work.p, work.t, work.e0};
     c.integers["run.warned"] = {warned_strain, warned_rotation};
     std::string w;
     for (const auto& x : sum.warnings) w += x + "\n";
@@ -312,6 +357,8 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     std::string f;
     for (std::size_t k = 0; k < times.size() && std::getline(files, f); ++k)
       pvd.emplace_back(times[k], f);
+    const auto& w = c.real("run.boundary_work");
+    work = {w.at(0), w.at(1), w.at(2), w.at(3), w.at(4)};
     const auto& warned = c.integer("run.warned");
     warned_strain = warned.at(0);
     warned_rotation = warned.at(1);
@@ -320,6 +367,10 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     std::cerr << "tsph: resumed at step " << solver.step_count() << " (t = " << solver.time()
               << " s)\n";
   } else {
+    work.p = solver.boundary_power();
+    work.t = solver.time();
+    const auto [k0, e0] = solver.energy();
+    work.e0 = k0 + e0;
     sample();
     sample_energy();
     sample_sif();
@@ -328,6 +379,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   try {
     while (solver.step_count() < steps) {
       solver.step();
+      integrate_work();
       const long k = solver.step_count();
       const int guard_every = opt.guard_every > 0 ? opt.guard_every : o.guard_every;
       if ((guard_every > 0 && k % guard_every == 0) || k == steps) {

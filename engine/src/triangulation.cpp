@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numeric>
 #include <random>
 #include <stdexcept>
@@ -39,6 +40,33 @@ Mesh segment_mesh(const std::vector<double>& x) {
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return x[a] < x[b]; });
   for (std::size_t k = 1; k < order.size(); ++k) m.cells.push_back({order[k - 1], order[k], -1});
   return m;
+}
+
+std::vector<std::array<int, 3>> boundary_facets(const Mesh& mesh) {
+  std::vector<std::array<int, 3>> out;
+  if (mesh.dim == 1) {
+    std::map<int, std::pair<int, int>> seen;  // particle -> (cells it ends, the other end)
+    for (const auto& c : mesh.cells)
+      for (int k = 0; k < 2; ++k) {
+        auto& e = seen[c[k]];
+        ++e.first;
+        e.second = c[1 - k];
+      }
+    for (const auto& [a, e] : seen)
+      if (e.first == 1) out.push_back({a, e.second, -1});
+    return out;
+  }
+  // Edge (low, high) -> how many cells hold it, and the first one's (a, b, c).
+  std::map<std::pair<int, int>, std::pair<int, std::array<int, 3>>> seen;
+  for (const auto& c : mesh.cells)
+    for (int k = 0; k < 3; ++k) {
+      const int a = c[k], b = c[(k + 1) % 3], o = c[(k + 2) % 3];
+      auto& e = seen[{std::min(a, b), std::max(a, b)}];
+      if (e.first++ == 0) e.second = {a, b, o};
+    }
+  for (const auto& [key, e] : seen)
+    if (e.first == 1) out.push_back(e.second);
+  return out;
 }
 
 Mesh delaunay_mesh(const std::vector<double>& x, const std::vector<double>& y,

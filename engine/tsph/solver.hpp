@@ -216,6 +216,55 @@ class Solver {
     return {kin, strain};
   }
 
+  /// Power of the tractions on the body, ∮ (σ n)·v dA per unit thickness (2D) or section (1D):
+  /// summed over the boundary facets of the cells (the outline and the crack faces), with the
+  /// real particles' σ and v at the facet's ends (trapezoid rule: exact for linear fields on a
+  /// straight edge). Its time integral is the work done by the boundaries, which the run's
+  /// runaway guard bounds the energy with.
+  double boundary_power() const {
+    const auto v = real_.velocities();
+    const auto s = real_.stresses();
+    const auto x = real_.positions();
+    const auto f = facets_;
+    double power = 0;
+    Kokkos::parallel_reduce(
+        "tsph::diagnostics::boundary_power", Kokkos::RangePolicy<ExecSpace>(exec_, 0, f.extent(0)),
+        KOKKOS_LAMBDA(const int k, double& p) {
+          captures(v, s, x, f);
+          if constexpr (Dim == 1) {
+            const int a = f(k, 0), o = f(k, 1);
+            const double n = x[0](a) > x[0](o) ? 1.0 : -1.0;
+            p += n * double(s[0](a)) * double(v[0](a));
+          } else {
+            const int a = f(k, 0), b = f(k, 1), c = f(k, 2);
+            // n |ab|: ab turned by −90°, flipped if it points at the cell's third corner.
+            double nx = double(x[1](b) - x[1](a)), ny = -double(x[0](b) - x[0](a));
+            if (nx * double(x[0](c) - x[0](a)) + ny * double(x[1](c) - x[1](a)) > 0) {
+              nx = -nx;
+              ny = -ny;
+            }
+            double pk = 0;
+            for (int e = 0; e < 2; ++e) {
+              const int i = e == 0 ? a : b;
+              const double sxx = double(s[0](i)), syy = double(s[1](i)), sxy = double(s[2](i));
+              pk += (sxx * nx + sxy * ny) * double(v[0](i)) + (sxy * nx + syy * ny) * double(v[1](i));
+            }
+            p += 0.5 * pk;
+          }
+        },
+        power);
+    return power;
+  }
+
+  /// The real particles on a boundary facet (host), 1 or 0 per particle.
+  std::vector<char> on_boundary() const {
+    auto hf = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), facets_);
+    std::vector<char> on(real_.size(), 0);
+    for (std::size_t f = 0; f < hf.extent(0); ++f)
+      for (int k = 0; k < Dim; ++k) on[std::size_t(hf(f, k))] = 1;
+    return on;
+  }
+
   /// Fields of selected real particles (probes, stress-intensity fits), gathered on the device:
   /// row k of the result = velocity (Dim), stress (Voigt), displacement (Dim) of particle idx(k).
   static constexpr int GATHERED = 2 * Dim + NS;
@@ -449,6 +498,12 @@ class Solver {
     Kokkos::deep_copy(incident_, hi);
     area0_ = Field("tsph::virtual::initial_measure", nc);
     mesh_fresh_ = true;
+    const auto facets = boundary_facets(mesh);
+    facets_ = Kokkos::View<int* [3], Mem>("tsph::virtual::boundary_facets", facets.size());
+    auto hf = Kokkos::create_mirror_view(facets_);
+    for (std::size_t f = 0; f < facets.size(); ++f)
+      for (int k = 0; k < 3; ++k) hf(f, k) = facets[f][k];
+    Kokkos::deep_copy(facets_, hf);
   }
 
   /// Prescribed values at t^{n+½} and t^{n+1} (host-evaluated time functions, tiny tables).
@@ -910,6 +965,7 @@ class Solver {
   Set real_, virt_;
   Kokkos::Array<Field, Dim> disp_;
   Kokkos::View<int* [3], Mem> cells_;
+  Kokkos::View<int* [3], Mem> facets_;  // boundary_facets() of the cells
   Kokkos::View<int*, Mem> incident_offsets_, incident_;
   Kokkos::View<int*, Mem> real_face_, real_crack_, virtual_face_, virtual_crack_;
   PairWeights<Dim, Scalar, Mem> to_virtual_, to_real_;

@@ -25,6 +25,11 @@ Mesh segment_mesh(const std::vector<double>& x);
 Mesh delaunay_mesh(const std::vector<double>& x, const std::vector<double>& y,
                    const VirtualOptions& opts);
 
+/// The facets of the cells that belong to one cell only: the body's outline, crack faces and the
+/// rims of dropped cells included. 2D: (a, b, c) = an edge ab and the third corner c of its cell
+/// (which side is inside); 1D: (a, o, -1) = an end particle a and the other end o of its segment.
+std::vector<std::array<int, 3>> boundary_facets(const Mesh& mesh);
+
 /// Real-particle positions of a layout (host), before any boundary or initial fields.
 void generate_layout(const ParticleLayout& layout, std::vector<double>& x, std::vector<double>& y);
 
