@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Runs the Google Benchmark executables and writes the README's tables (medians of repetitions).
 
-    ./tsph study bench-tables [--out DIR] [--reps N] [--quick]
+    ./tsph study bench-tables [--out DIR] [--reps N] [--quick] [--only scale]
 
 DIR (default docs/bench/) receives neighbours.md, step.md, ceilings.md, knobs.md, scale.md and the raw JSON of every
 run (*.json). The machine is shared and noisy: every figure is the median of --reps repetitions
@@ -28,6 +28,11 @@ def run(exe, flt, threads, reps, out_json, min_time=None):
     r = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     if r.returncode != 0:
         sys.exit(f"bench_tables: {exe} failed ({r.returncode}):\n{r.stderr[-2000:]}")
+    return load(out_json), " ".join(os.path.relpath(c, ROOT) if c.startswith(ROOT) else c for c in cmd[:5])
+
+
+def load(out_json):
+    """The medians (or single runs) of a Google Benchmark JSON file, by run name."""
     with open(out_json) as f:
         data = json.load(f)
     med = {}
@@ -36,7 +41,7 @@ def run(exe, flt, threads, reps, out_json, min_time=None):
             continue
         name = b.get("run_name", b["name"])
         med[name] = b
-    return med, " ".join(os.path.relpath(c, ROOT) if c.startswith(ROOT) else c for c in cmd[:5])
+    return med
 
 
 def ms(b):
@@ -62,12 +67,19 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "bench"))
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--only", choices=["scale"],
+                    help="scale: only scale.md, beside the step tables already in --out")
     a = ap.parse_args()
     build = os.environ.get("TSPH_BUILD", os.path.join(ROOT, "build", "openmp"))
     os.makedirs(a.out, exist_ok=True)
     reps = 1 if a.quick else a.reps
     sizes = [1000, 10000] if a.quick else [1000, 10000, 100000, 1000000]
     bench = os.path.join(build, "bench")
+    if a.only == "scale":
+        st = {t: load(os.path.join(a.out, f"step_t{t}.json")) for t in (1, 2)}
+        scale_table(a, bench, reps, st)
+        print(open(os.path.join(a.out, "scale.md")).read())
+        return
 
     # --- neighbours ---------------------------------------------------------------------------
     nb_filter = "BM_Neighbour(Build|Query)/(" + "|".join(map(str, sizes)) + ")$|BruteForce"
@@ -187,7 +199,13 @@ def main():
         f.write(f"2D full step, fixed particles, κ = 2.4, double, 2 threads; each row changes one "
                 f"knob from the engine's default (Morton order, cached weights, RangePolicy); medians of "
                 f"{reps} repetitions (`{k_cmd} …`).\n\n" + "\n".join(krow) + "\n")
-    # --- for scale: Kokkos Serial and the serial reference (small N) --------------------------
+    scale_table(a, bench, reps, st)
+    for name in ("neighbours.md", "ceilings.md", "step.md", "knobs.md", "scale.md"):
+        print(open(os.path.join(a.out, name)).read())
+
+
+def scale_table(a, bench, reps, st):
+    """Kokkos Serial and the serial reference (small N), beside the OpenMP step rates st[1], st[2]."""
     sc, sc_cmd = run(os.path.join(bench, "bench_step"),
                      "(SerialStep2D|Reference2D)/double/fixed/full_step/N:(1000|10000|100000)/", 1,
                      reps, os.path.join(a.out, "scale.json"))
@@ -207,9 +225,8 @@ def main():
         f.write(f"Real-particle steps per second of the 2D full step (fixed particles, double): the "
                 f"serial reference (tests/reference: plain C++ and Eigen, brute-force neighbours; "
                 f"its set-up excluded), Kokkos Serial, Kokkos OpenMP; medians of {reps} "
-                f"repetitions (`{sc_cmd} …`).\n\n" + "\n".join(srow) + "\n")
-    for name in ("neighbours.md", "ceilings.md", "step.md", "knobs.md", "scale.md"):
-        print(open(os.path.join(a.out, name)).read())
+                f"repetitions (`{sc_cmd} …`); the OpenMP columns from step_t1.json and step_t2.json "
+                f"of the same directory.\n\n" + "\n".join(srow) + "\n")
 
 
 if __name__ == "__main__":
