@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "backends.hpp"
+#include "tsph/crack_visibility.hpp"
 #include "tsph/cubic_spline.hpp"
 #include "tsph/pair_weights.hpp"
 
@@ -414,3 +415,37 @@ TEST(CubicSpline, ZeroBeyondSupport) {
 }
 
 }  // namespace
+
+// ---- the crack visibility criterion (method.md §5.7) ------------------------------------------
+
+// A crack from the mouth A = (0, 2) to the tip B = (5, 2). Pairs that meet the crack's line at
+// the tip or the mouth are decided by the geometry, not by the round-off of the crossing: the
+// coordinates below are sums and thirds that are not exact in binary (a lattice's centroids).
+template <class Scalar>
+void check_visibility() {
+  tsph::CrackSegment<Scalar> c{0, 2, 5, 2};
+  const Scalar dx = Scalar(0.1), third = dx / 3;
+  // Straight through the crack behind the tip, and past it ahead of the tip.
+  EXPECT_TRUE(c.blocks(Scalar(2.5), Scalar(2) + dx, 0, Scalar(2.5), Scalar(2) - third, 0));
+  EXPECT_FALSE(c.blocks(Scalar(5.2), Scalar(2) + dx, 0, Scalar(5.2), Scalar(2) - third, 0));
+  // Same side: never blocked.
+  EXPECT_FALSE(c.blocks(Scalar(2.5), Scalar(2) + dx, 0, Scalar(2.6), Scalar(2) + third, 0));
+  // Through the tip itself, from many inexact positions: at the tip = not through the crack.
+  for (int k = 1; k <= 30; ++k) {
+    const Scalar a = Scalar(k) * dx / 7, b = Scalar(31 - k) * third / 5;
+    // I above, J below, on the line through the tip with slope a / b.
+    const Scalar xi = Scalar(5) - b * Scalar(0.5), yi = Scalar(2) + a * Scalar(0.5);
+    const Scalar xj = Scalar(5) + b * Scalar(0.5), yj = Scalar(2) - a * Scalar(0.5);
+    EXPECT_FALSE(c.blocks(xi, yi, 0, xj, yj, 0)) << "through the tip, k = " << k;
+    // The same pair shifted a particle spacing behind the tip goes through the crack.
+    EXPECT_TRUE(c.blocks(xi - dx, yi, 0, xj - dx, yj, 0)) << "behind the tip, k = " << k;
+    // Through the mouth: through the crack.
+    EXPECT_TRUE(c.blocks(xi - 5, yi, 0, xj - 5, yj, 0)) << "through the mouth, k = " << k;
+  }
+  // Face copies: an upper face particle and a particle below the crack are on opposite sides.
+  EXPECT_TRUE(c.blocks(Scalar(2.5), Scalar(2), +1, Scalar(2.5) + third, Scalar(2) - third, 0));
+  EXPECT_FALSE(c.blocks(Scalar(2.5), Scalar(2), -1, Scalar(2.5) + third, Scalar(2) - third, 0));
+}
+
+TEST(CrackVisibility, DoubleDecidesEndsByGeometry) { check_visibility<double>(); }
+TEST(CrackVisibility, FloatDecidesEndsByGeometry) { check_visibility<float>(); }

@@ -30,7 +30,14 @@ struct CrackSegment {
     const Scalar px = xi + t * (xj - xi), py = yi + t * (yj - yi);
     const Scalar ex = bx - ax, ey = by - ay;
     const Scalar s = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey);
-    return s >= 0 && s < 1;  // through the crack, not past its tip
+    // Through the crack, not past its tip. Lattice pairs meet the crack's line exactly at the
+    // tip (or the mouth): a crossing within END_TOL of the tip is at the tip (the segment
+    // touches the crack, it does not cross it), one within END_TOL of the mouth goes through.
+    // Round-off in s must not decide them (tests/test_kernels.cpp: CrackVisibility.*).
+    // END_TOL, a fraction of the crack's length: far above the round-off of s, far below one
+    // particle spacing on any crack the engine can resolve.
+    constexpr Scalar END_TOL = sizeof(Scalar) == 4 ? Scalar(1e-5) : Scalar(1e-10);
+    return s > -END_TOL && s < 1 - END_TOL;
   }
 };
 
