@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -213,6 +214,37 @@ TEST(Cases, GuardIntervalComesFromTheScene) {
   EXPECT_EQ(s.at("steps").get<long>() % 50, 0) << s.at("steps");
   EXPECT_THROW(tsph::load_scene(case_path("shock_bar"), {"output.guard_every=-1"}),
                tsph::SceneError);
+}
+
+TEST(Cases, GuardFallsBackWhereBoundaryWorkIsIncomplete) {
+  // A particle driven inside the body does work that the outline's W(t) does not see: the run
+  // says so and the runaway guard keeps the velocity-scale bound instead of 10 (E(0) + W⁺),
+  // which this legitimate run would cross: its outline does no work at all, while the particle
+  // pulled at 0.1 m/s through the plate's middle raises the energy from E(0) = 8.3e-3 J/m (its
+  // own kinetic energy) to 0.196 J/m at 20 ms (23.5 E(0)). Status ok, warning issued.
+  std::ifstream in(std::string(TSPH_SOURCE_DIR) + "/cases/stability/plane_wave.toml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  text += R"(
+[[boundary]]
+name = "driven_inside"
+where = { box_m = [0.49, 0.09, 0.51, 0.11] }
+velocity_y = 0.1
+)";
+  // The left edge held still: only the inside particle does work.
+  const std::string pulse = "velocity_x = { step = 1.0, from_s = 0.0, to_s = 1.0e-3 }";
+  ASSERT_NE(text.find(pulse), std::string::npos);
+  text.replace(text.find(pulse), pulse.size(), "velocity_x = 0.0");
+  const auto scene = tsph::parse_scene(text, "plane_wave_driven_inside.toml", {"time.end_s=0.02"});
+  const auto s = run_case(scene, "plane_wave_driven_inside");
+  ASSERT_EQ(s.at("status"), "ok") << s.at("message");
+  bool warned = false;
+  for (const auto& w : s.at("warnings")) warned = warned || w.get<std::string>().find("inside the body") != std::string::npos;
+  EXPECT_TRUE(warned) << s.at("warnings");
+  const auto e = energy_rows("plane_wave_driven_inside");
+  for (const auto& r : e) EXPECT_NEAR(r[4], 0.0, 1e-12 * e.back()[3]) << "t = " << r[0];
+  EXPECT_GT(e.back()[3], 10 * e.front()[3]) << "the inside particle did no work?";
+  std::cout << "[ measured ] driven inside: E(end) " << e.back()[3] << ", E(0) " << e.front()[3]
+            << "\n";
 }
 
 TEST(Cases, StableCourantLimits) {
