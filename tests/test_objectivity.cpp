@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "backends.hpp"
+#include "space_functions.hpp"
 #include "tsph/initial_state.hpp"
 #include "tsph/solver.hpp"
 
@@ -20,13 +21,7 @@ constexpr double OMEGA = 2.0;         // rad/s, counter-clockwise
 constexpr int STEPS = 800;            // to +45°
 constexpr double CX = 0.3, CY = 0.3;  // plate centre, the rotation axis
 
-tsph::SpaceFunction linear(double c0, double cx, double cy) {
-  tsph::SpaceFunction f;
-  f.kind = tsph::SpaceFunction::Kind::Linear;
-  f.value = c0;
-  f.vector = {cx, cy};
-  return f;
-}
+using tsph::testing::linear;
 
 tsph::Scene rotating_plate(bool jaumann) {
   tsph::Scene s;

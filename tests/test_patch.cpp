@@ -12,6 +12,7 @@
 #include <string>
 
 #include "backends.hpp"
+#include "space_functions.hpp"
 #include "tsph/initial_state.hpp"
 #include "tsph/solver.hpp"
 
@@ -31,13 +32,7 @@ tsph::TimeFunction constant(double v) {
   return f;
 }
 
-tsph::SpaceFunction linear(double c0, double cx, double cy) {
-  tsph::SpaceFunction f;
-  f.kind = tsph::SpaceFunction::Kind::Linear;
-  f.value = c0;
-  f.vector = {cx, cy};
-  return f;
-}
+using tsph::testing::linear;
 
 tsph::SpaceFunction uniform(double c) {
   tsph::SpaceFunction f;

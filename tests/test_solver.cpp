@@ -10,6 +10,7 @@
 #include <string>
 
 #include "backends.hpp"
+#include "space_functions.hpp"
 #include "reference/reference_solver.hpp"
 #include "tsph/initial_state.hpp"
 #include "tsph/run.hpp"
@@ -389,13 +390,7 @@ TEST(ParticleOrders, Bar1DIsTheSameRunRenumbered) { compare_orders<1>(bar_scene(
 TEST(ParticleOrders, Plate2DIsTheSameRunRenumbered) { compare_orders<2>(plate_scene(tsph::FiChoice::LinearExact)); }
 TEST(ParticleOrders, DiskOutwardEdgeIsTheSameRunRenumbered) { compare_orders<2>(midpoint(disk_scene())); }
 
-tsph::SpaceFunction linear(double c0, double cx, double cy) {
-  tsph::SpaceFunction f;
-  f.kind = tsph::SpaceFunction::Kind::Linear;
-  f.value = c0;
-  f.vector = {cx, cy};
-  return f;
-}
+using tsph::testing::linear;
 
 // Solver::boundary_power() = ∮ (σ n)·v dA over the cells' boundary facets. For a uniform σ and
 // a linear v it equals ∫ σ:∇v dV exactly (divergence theorem; the trapezoid rule is exact for a
