@@ -272,6 +272,9 @@ def jitter_seeds(tmp, quick):
     return rows
 
 
+LTS_COURANTS = [0.54, 0.7, 0.85, 0.95, 1.0]
+
+
 def graded_and_strong(tmp):
     res = {}
     summ, rc, out = run("cases/stability/shock_bar_graded.toml", [], tmp)
@@ -283,6 +286,17 @@ def graded_and_strong(tmp):
     res["graded"] = dict(status=summ["status"], growth=growth,
                          plateau=s[m].mean() / -4e6 - 1, overshoot=np.abs(s).max() / 4e6 - 1)
     shutil.rmtree(out, ignore_errors=True)
+    # Would a local time step (paper §4.1.1) help? The same bar with uniform spacing at the
+    # local Courant numbers the graded one has (0.54 in its widest cells to 1 in its narrowest):
+    # a local step can only bring each particle's C closer to 1, never exactly to 1 on a
+    # continuously graded bar.
+    res["uniform_overshoot"] = {}
+    for c in LTS_COURANTS:
+        summ, rc, out = run("cases/stability/shock_bar_graded.toml",
+                            ["particles.grading=0", f"time.courant={c}"], tmp)
+        p = read_csv(os.path.join(out, "probes.csv"))
+        res["uniform_overshoot"][c] = float(np.abs(p["x044.stress_xx"]).max() / 4e6 - 1)
+        shutil.rmtree(out, ignore_errors=True)
     summ, rc, out = run("cases/stability/shock_bar_strong.toml", [], tmp)
     stable, e_in, growth = energy_verdict(out, summ, rc, 2.5e-3)
     res["strong"] = dict(status=summ["status"], growth=growth, steps=summ["steps"])
@@ -378,6 +392,11 @@ def write_md(map_rows, limits, long_rows, jit, gs, cr, corner, wall):
     L.append(f"| graded shock bar (g = 0.3), C = 1 on Δx_min | max energy after pulse / E_in | ≤ 1 | {g['growth']:.5f} |")
     L.append(f"| graded shock bar, σ at x = 0.44 m | plateau mean − (−4 MPa), relative | ±2 % | {100 * g['plateau']:+.2f} % |")
     L.append(f"| graded shock bar, σ at x = 0.44 m | overshoot max|σ|/4 MPa − 1 over 0–20 ms | 10–25 % | {100 * g['overshoot']:.2f} % |")
+    uo = gs["uniform_overshoot"]
+    L.append("| local time step (paper §4.1.1)? the same bar, uniform spacing, at C = "
+             + " / ".join(f"{c:g}" for c in uo) + " | overshoot at x = 0.44 m | measured only "
+             "(a local step moves each particle's C towards 1 but reaches 1 nowhere on a graded bar) | "
+             + " / ".join(f"{100 * v:.2f} %" for v in uo.values()) + " |")
     for j in (0.1, 0.2):
         rows = [x for x in jit if x["jitter"] == j]
         ns = sum(x["stable"] for x in rows)

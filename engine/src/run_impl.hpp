@@ -179,11 +179,13 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     snap.vectors.emplace_back("velocity", vel);
     snap.vectors.emplace_back("displacement", dis);
     for (int c = 0; c < NS; ++c) snap.scalars.emplace_back(std::string("stress_") + voigt_names[c], st[c]);
-    if (scene.material.model == MaterialModel::PlaneStrain) {
-      std::vector<double> szz(snap.n);
-      for (std::size_t i = 0; i < snap.n; ++i)
-        szz[i] = scene.material.poisson_ratio * (st[0][i] + st[1][i]);
-      snap.scalars.emplace_back("stress_zz", szz);
+    if constexpr (Dim == 2) {
+      if (scene.material.model == MaterialModel::PlaneStrain) {
+        std::vector<double> szz(snap.n);
+        for (std::size_t i = 0; i < snap.n; ++i)
+          szz[i] = scene.material.poisson_ratio * (st[0][i] + st[1][i]);
+        snap.scalars.emplace_back("stress_zz", szz);
+      }
     }
     snap.scalars.emplace_back("volume", vol);
     snap.scalars.emplace_back("boundary_combination", group);
