@@ -6,12 +6,14 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "tsph/scene.hpp"
+#include "tsph/triangulation.hpp"
 
 namespace {
 
@@ -980,3 +982,30 @@ TEST(SceneFiles, BadCorpus) {
 }
 
 }  // namespace
+
+// The square-lattice diagonals (triangulation.cpp) do not depend on the round-off of the
+// positions. The FMA-contracted build put the first ligament particle of Model F at
+// y = 1.1e-16 instead of 0 (fma(20, 0.1, -2)); CGAL's exact cocircularity test then let that
+// decide two diagonals next to the crack tip (two neighbour pairs more, K 6.23 % instead of
+// 6.41 %). Here every interior particle of a 12 × 9 lattice is moved by ±1.1e-16 in x and y, at
+// random (the outline stays straight): the cells must be the unperturbed lattice's.
+TEST(Triangulation, LatticeDiagonalsIgnoreRoundOff) {
+  const int nx = 12, ny = 9;
+  std::vector<double> x, y;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      x.push_back(-1.3 + i * 0.1);
+      y.push_back(-0.4 + j * 0.1);
+    }
+  const tsph::Mesh ref = tsph::delaunay_mesh(x, y, tsph::VirtualOptions());
+  ASSERT_EQ(ref.cells.size(), 2u * (nx - 1) * (ny - 1));
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<double> px = x, py = y;
+    for (int j = 1; j + 1 < ny; ++j)
+      for (int i = 1; i + 1 < nx; ++i)
+        for (auto* v : {&px, &py}) (*v)[j * nx + i] += 1.1e-16 * (int(rng() % 3) - 1);
+    EXPECT_EQ(tsph::delaunay_mesh(px, py, tsph::VirtualOptions()).cells, ref.cells)
+        << "trial " << trial;
+  }
+}

@@ -69,6 +69,10 @@ std::vector<std::array<int, 3>> boundary_facets(const Mesh& mesh) {
   return out;
 }
 
+/// |incircle determinant| ≤ COCIRCULAR_TOL × (largest squared distance)²: round-off of lattice
+/// positions gives 1e-14 of it; a 1 % jitter gives 1e-2.
+constexpr double COCIRCULAR_TOL = 1e-9;
+
 Mesh delaunay_mesh(const std::vector<double>& x, const std::vector<double>& y,
                    const VirtualOptions& opts) {
   Mesh m;
@@ -81,6 +85,19 @@ Mesh delaunay_mesh(const std::vector<double>& x, const std::vector<double>& y,
   // Cocircular quads (square lattices): CGAL's choice depends on insertion order. Flip them to
   // an alternating pattern: the diagonal through the quad's lower-left corner where
   // floor(cx/w) + floor(cy/h) is even (w, h: the quad's bounding-box size), the other one where odd.
+  // "Cocircular" within a relative tolerance: lattice positions carry round-off (origin + i·Δx),
+  // and an exact test would let one ulp of it, which the compiler's contraction of a·b + c
+  // changes, pick the diagonal (it did: Model F had two neighbour pairs more with FMA).
+  const auto nearly_cocircular = [](const Point& a, const Point& b, const Point& c,
+                                    const Point& d) {
+    const double adx = a.x() - d.x(), ady = a.y() - d.y(), bdx = b.x() - d.x(),
+                 bdy = b.y() - d.y(), cdx = c.x() - d.x(), cdy = c.y() - d.y();
+    const double ad = adx * adx + ady * ady, bd = bdx * bdx + bdy * bdy, cd = cdx * cdx + cdy * cdy;
+    const double det = adx * (bdy * cd - bd * cdy) - ady * (bdx * cd - bd * cdx) +
+                       ad * (bdx * cdy - bdy * cdx);
+    const double scale = std::max({ad, bd, cd});
+    return std::abs(det) <= COCIRCULAR_TOL * scale * scale;
+  };
   std::vector<std::pair<Delaunay::Vertex_handle, Delaunay::Vertex_handle>> to_flip;
   for (auto e = dt.finite_edges_begin(); e != dt.finite_edges_end(); ++e) {
     auto f = e->first;
@@ -89,8 +106,9 @@ Mesh delaunay_mesh(const std::vector<double>& x, const std::vector<double>& y,
     if (dt.is_infinite(f) || dt.is_infinite(g)) continue;
     auto va = f->vertex(f->cw(i)), vb = f->vertex(f->ccw(i));
     auto vc = f->vertex(i), vd = g->vertex(g->index(f));
-    if (dt.side_of_oriented_circle(f, vd->point()) != CGAL::ON_ORIENTED_BOUNDARY) continue;
     const Point pa = va->point(), pb = vb->point(), pc = vc->point(), pd = vd->point();
+    if (!nearly_cocircular(pa, pb, pc, pd)) continue;
+    if (!segments_cross(pa, pb, pc, pd)) continue;  // a strictly convex quad: the flip is valid
     const double x0 = std::min({pa.x(), pb.x(), pc.x(), pd.x()});
     const double x1 = std::max({pa.x(), pb.x(), pc.x(), pd.x()});
     const double y0 = std::min({pa.y(), pb.y(), pc.y(), pd.y()});
