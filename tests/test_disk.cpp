@@ -280,8 +280,10 @@ TEST(OutwardEdge, RimNeighboursAndInteriorParticlesRejected) {
 
 // One revolution with the scene's traction-free curved edge and step2_geometry = "midpoint",
 // rings 10 (κ = 1.8, C = 0.8): the conservation and stress parts of the specification.
-// Measured: max |ΔL/L0| 8.5e-5, max |ΔE/E0| 1.7e-4 (= 2|ΔL/L0|: the moment of inertia holds to
-// 7e-6), max |σ|/σ_ref 2.01, mean centre σ_rr/σ_ref 1.03. The disorder part is not met (see
+// Measured: max |ΔL/L0| 4.7e-5, max |ΔE/E0| 8.9e-5 (≈ 2|ΔL/L0|: the moment of inertia holds to
+// 7e-6), max |σ|/σ_ref 2.01, mean centre σ_rr/σ_ref 1.03 (before the triangulation's diagonal
+// rule took nearly cocircular quads, which changed 6 of the disk's diagonals: 8.5e-5, 1.7e-4,
+// 2.01, 1.03). The disorder part is not met (see
 // DISABLED_OneRevolution). Without "midpoint" the disk drifts outward by πΩΔt of its radius per
 // revolution and |ΔE/E0| is 9.5e-4; with the old σ = 0 edge |ΔL/L0| was 4.1e-4.
 TEST(SpinningDisk, OneRevolutionConservesAndStaysBounded) {
@@ -301,8 +303,9 @@ TEST(SpinningDisk, OneRevolutionConservesAndStaysBounded) {
 
 // The full specification over one revolution. DISABLED: the particle-disorder criterion
 // is not met. Measured (rings 10, as above): `disorder` (rms distance from the best rigid
-// rotation about the centre) grows from 5.4e-4 Δx at a quarter revolution to 3.1e-3 Δx at the
-// end (5.7 times; the bound is 2). Nearly all of it is a drift of the whole disk: its centre of
+// rotation about the centre) grows from 5.1e-4 Δx at a quarter revolution to 2.8e-3 Δx at the
+// end (5.6 times; the bound is 2; 5.4e-4 → 3.1e-3 before the triangulation change). The figures
+// below are from before that change. Nearly all of it is a drift of the whole disk: its centre of
 // mass moves by 3.05e-3 Δx (the discrete forces do not sum to zero exactly); what is left after
 // removing that translation, the rotation and a uniform scale (DiskSample::shape_disorder)
 // still grows linearly, 3.9e-5 → 1.7e-4 Δx (4.3 times). Rings 5: |ΔL/L0| 1.5e-4 (fails),
