@@ -282,8 +282,8 @@ TEST(OutwardEdge, RimNeighboursAndInteriorParticlesRejected) {
 // rings 10 (κ = 1.8, C = 0.8): the conservation and stress parts of the specification.
 // Measured: max |ΔL/L0| 4.7e-5, max |ΔE/E0| 8.9e-5 (≈ 2|ΔL/L0|: the moment of inertia holds to
 // 7e-6), max |σ|/σ_ref 2.01, mean centre σ_rr/σ_ref 1.03 (before the triangulation's diagonal
-// rule took nearly cocircular quads, which may flip the 6 quads of the disk cocircular only to round-off: 8.5e-5, 1.7e-4,
-// 2.01, 1.03). The disorder part is not met (see
+// rule took nearly cocircular quads, which may flip the 6 quads of the disk that are cocircular
+// only to round-off: 8.5e-5, 1.7e-4, 2.01, 1.03). The disorder part is not met (see
 // DISABLED_OneRevolution). Without "midpoint" the disk drifts outward by πΩΔt of its radius per
 // revolution and |ΔE/E0| is 9.5e-4; with the old σ = 0 edge |ΔL/L0| was 4.1e-4.
 TEST(SpinningDisk, OneRevolutionConservesAndStaysBounded) {
