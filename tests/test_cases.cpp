@@ -27,6 +27,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "csv_table.hpp"
 #include "tsph/run.hpp"
 #include "tsph/scene.hpp"
 #include "tsph/stability.hpp"
@@ -68,35 +69,23 @@ double error(const nlohmann::json& summary, const std::string& key) {
   return summary.at("errors").value(key, -1.0);
 }
 
-/// energy.csv of a run: rows of (t, kinetic, strain, total, boundary_work).
-std::vector<std::vector<double>> energy_rows(const std::string& dir) {
-  std::ifstream in(fs::path(TSPH_BINARY_DIR) / "cases_out" / dir / "energy.csv");
-  std::string line;
-  std::getline(in, line);
-  EXPECT_EQ(line, "t,kinetic,strain,total,boundary_work");
-  std::vector<std::vector<double>> rows;
-  while (std::getline(in, line)) {
-    std::vector<double> r;
-    std::size_t at = 0;
-    while (at <= line.size()) {
-      const std::size_t comma = std::min(line.find(',', at), line.size());
-      r.push_back(std::stod(line.substr(at, comma - at)));
-      at = comma + 1;
-    }
-    EXPECT_EQ(r.size(), 5u) << line;
-    rows.push_back(r);
-  }
-  EXPECT_GT(rows.size(), 1u);
-  return rows;
+/// energy.csv of a run: columns t, kinetic, strain, total, boundary_work.
+tsph::testing::Table energy_rows(const std::string& dir) {
+  const auto t =
+      tsph::testing::read_csv(fs::path(TSPH_BINARY_DIR) / "cases_out" / dir / "energy.csv");
+  EXPECT_EQ(t.names, (std::vector<std::string>{"t", "kinetic", "strain", "total", "boundary_work"}));
+  EXPECT_GT(t.rows, 1u);
+  return t;
 }
 
 /// Largest |E(t) − E(0) − W(t)| over the run, relative to the largest E: the energy balance
 /// against the work of the boundary tractions (Solver::boundary_power).
-double energy_imbalance(const std::vector<std::vector<double>>& rows) {
+double energy_imbalance(const tsph::testing::Table& e) {
+  const auto &total = e["total"], &work = e["boundary_work"];
   double worst = 0, scale = 0;
-  for (const auto& r : rows) {
-    worst = std::max(worst, std::abs(r[3] - rows[0][3] - r[4]));
-    scale = std::max(scale, r[3]);
+  for (std::size_t k = 0; k < total.size(); ++k) {
+    worst = std::max(worst, std::abs(total[k] - total[0] - work[k]));
+    scale = std::max(scale, total[k]);
   }
   return worst / scale;
 }
@@ -125,10 +114,10 @@ TEST(Cases, ShockBarCompactIsExact) {
   // trapezoid rule in time gives the pulse's switching on and off half a step each), E(T) =
   // 99000, largest |E − E(0) − W| / E 0.51 %.
   const auto e = energy_rows("shock_bar");
-  std::cout << "[ measured ] shock bar: W " << e.back()[4] << ", E " << e.back()[3]
+  std::cout << "[ measured ] shock bar: W " << e["boundary_work"].back() << ", E " << e["total"].back()
             << ", max |E - E0 - W| / E " << energy_imbalance(e) << "\n";
-  EXPECT_NEAR(e.back()[4] / 1e5, 1.0, 0.03);
-  EXPECT_NEAR(e.back()[3] / 1e5, 1.0, 0.015);
+  EXPECT_NEAR(e["boundary_work"].back() / 1e5, 1.0, 0.03);
+  EXPECT_NEAR(e["total"].back() / 1e5, 1.0, 0.015);
   EXPECT_LT(energy_imbalance(e), 0.01);
 }
 
@@ -195,9 +184,9 @@ TEST(Cases, CrackHalfModelBothExtractions) {
   // Energy balance against the work of the load on the crack face: measured largest
   // |E − E(0) − W| / E 0.25 % (E(3.3 t_c) = 5.61e7 J/m, W = 5.61e7).
   const auto e = energy_rows("crack_half");
-  std::cout << "[ measured ] crack half model: W " << e.back()[4] << ", E " << e.back()[3]
+  std::cout << "[ measured ] crack half model: W " << e["boundary_work"].back() << ", E " << e["total"].back()
             << ", max |E - E0 - W| / E " << energy_imbalance(e) << "\n";
-  EXPECT_GT(e.back()[4], 0.9 * e.back()[3]);
+  EXPECT_GT(e["boundary_work"].back(), 0.9 * e["total"].back());
   EXPECT_LT(energy_imbalance(e), 0.01);
 }
 
@@ -241,9 +230,10 @@ velocity_y = 0.1
   for (const auto& w : s.at("warnings")) warned = warned || w.get<std::string>().find("inside the body") != std::string::npos;
   EXPECT_TRUE(warned) << s.at("warnings");
   const auto e = energy_rows("plane_wave_driven_inside");
-  for (const auto& r : e) EXPECT_NEAR(r[4], 0.0, 1e-12 * e.back()[3]) << "t = " << r[0];
-  EXPECT_GT(e.back()[3], 10 * e.front()[3]) << "the inside particle did no work?";
-  std::cout << "[ measured ] driven inside: E(end) " << e.back()[3] << ", E(0) " << e.front()[3]
+  for (std::size_t k = 0; k < e.rows; ++k)
+    EXPECT_NEAR(e["boundary_work"][k], 0.0, 1e-12 * e["total"].back()) << "t = " << e["t"][k];
+  EXPECT_GT(e["total"].back(), 10 * e["total"].front()) << "the inside particle did no work?";
+  std::cout << "[ measured ] driven inside: E(end) " << e["total"].back() << ", E(0) " << e["total"].front()
             << "\n";
 }
 
@@ -276,7 +266,7 @@ TEST(Cases, VibratingBarCompact) {
   // largest |E − E(0)| / E 4.7e-9 over the 100 steps).
   const auto e = energy_rows("vibrating_bar");
   std::cout << "[ measured ] vibrating bar: max |E - E0 - W| / E " << energy_imbalance(e) << "\n";
-  for (const auto& r : e) EXPECT_EQ(r[4], 0.0) << "t = " << r[0];
+  for (std::size_t k = 0; k < e.rows; ++k) EXPECT_EQ(e["boundary_work"][k], 0.0) << "t = " << e["t"][k];
   EXPECT_LT(energy_imbalance(e), 1e-7);
 }
 

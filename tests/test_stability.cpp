@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "csv_table.hpp"
 #include "tsph/initial_state.hpp"
 #include "tsph/run.hpp"
 #include "tsph/scene.hpp"
@@ -38,33 +39,8 @@ std::string scene_path(const std::string& name) {
   return std::string(TSPH_SOURCE_DIR) + "/cases/stability/" + name + ".toml";
 }
 
-/// A CSV file with a header row, by column name.
-struct Table {
-  std::map<std::string, std::vector<double>> col;
-  const std::vector<double>& operator[](const std::string& name) const {
-    const auto it = col.find(name);
-    if (it == col.end()) throw std::runtime_error("no column " + name);
-    return it->second;
-  }
-};
-
-Table read_csv(const fs::path& path) {
-  std::ifstream in(path);
-  EXPECT_TRUE(in.good()) << path;
-  Table t;
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> names;
-  std::stringstream hs(line);
-  for (std::string f; std::getline(hs, f, ',');) names.push_back(f);
-  while (std::getline(in, line)) {
-    std::stringstream ls(line);
-    std::string f;
-    for (std::size_t k = 0; k < names.size() && std::getline(ls, f, ','); ++k)
-      t.col[names[k]].push_back(std::stod(f));
-  }
-  return t;
-}
+using tsph::testing::read_csv;
+using tsph::testing::Table;
 
 tsph::RunSummary run(const tsph::Scene& scene, const std::string& dir) {
   tsph::RunOptions o;

@@ -235,10 +235,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     std::size_t n = 0;
     for (std::size_t i = 0; i < init.size(); ++i) {
       const int c = init.combination[i];
-      bool any = false;
-      if (c >= 0)
-        for (int k = 0; k < COMPONENTS; ++k) any = any || init.combinations[c].prescribes(Component(k));
-      n += any && !on[i];
+      n += c >= 0 && init.combinations[c].mask != 0 && !on[i];
     }
     return n;
   }();
