@@ -151,6 +151,8 @@ TEST(Cases, ShockBarAboveCourantOneDivergesWhenAllowed) {
   const auto scene =
       tsph::load_scene(case_path("shock_bar"), {"time.courant=1.02", "allow_unstable=true"});
   const auto s = run_case(scene, "shock_bar_c1.02");
+  std::cout << "[ measured ] shock bar C = 1.02: " << s.at("status").get<std::string>()
+            << " at step " << s.at("steps").get<long>() << "\n";
   if (s.at("status") == "failed") {
     EXPECT_LT(s.at("steps").get<long>(), 393) << "failed, yet ran to the end";
     EXPECT_NE(s.at("message").get<std::string>().find("work done by the boundaries"),

@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -176,6 +177,8 @@ TEST(LongRun, WideSupportInsideVonNeumannLimitIsCaught) {
       scene_path("vibrating_bar_long"),
       {"kernel.support_ratio=2.4", "time.courant=1.2", "allow_unstable=true"});
   const auto s = run(scene, "vibrating_bar_k2.4_c1.2");
+  std::printf("[ measured ] vibrating bar κ = 2.4, C = 1.2: %s at step %ld\n", s.status.c_str(),
+              s.steps);
   EXPECT_EQ(s.status, "failed");
   EXPECT_NE(s.message.find("runaway energy"), std::string::npos) << s.message;
   EXPECT_LT(s.steps, 8334);
