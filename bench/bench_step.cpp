@@ -468,6 +468,7 @@ void bench_reference(benchmark::State& state, long n) {
   r.volume = in.volume;
   tsph::reference::RefMesh mesh;
   mesh.cells = in.mesh.cells;
+  mesh.weight = in.mesh.weight;
   double elapsed = 0;
   long calls = 0;
   for (auto _ : state) {

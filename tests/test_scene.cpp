@@ -8,6 +8,7 @@
 #include <fstream>
 #include <random>
 #include <regex>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -880,6 +881,14 @@ TEST(SceneErrors, VirtualValues) {
                "max_aspect");
   expect_error(replaced(PLATE_2D, "[[0.0, 0.0, 5.0, 0.0]]", "[[0.0, 0.0, 5.0]]"),
                "virtual.barriers_m[0]", "barriers_m", "4 entries");
+  expect_error(replaced(BAR_1D, "max_aspect = 20", "max_aspect = 20\ncocircular = \"none\""),
+               "virtual.cocircular", "cocircular", "\"alternate\" or \"both\"");
+  expect_error(replaced(BAR_1D, "max_aspect = 20", "max_aspect = 20\ncocircular = 2"),
+               "virtual.cocircular", "cocircular");
+  EXPECT_EQ(parse_scene(replaced(BAR_1D, "max_aspect = 20", "max_aspect = 20\ncocircular = \"both\""),
+                        NAME)
+                .virtuals.cocircular,
+            tsph::Cocircular::Both);
 }
 
 TEST(SceneErrors, TomlSyntax) {
@@ -1008,4 +1017,49 @@ TEST(Triangulation, LatticeDiagonalsIgnoreRoundOff) {
     EXPECT_EQ(tsph::delaunay_mesh(px, py, tsph::VirtualOptions()).cells, ref.cells)
         << "trial " << trial;
   }
+}
+
+// cocircular = "both" on a lattice: every square's four triangles (both diagonals) at weight ½,
+// counter-clockwise; the weighted areas tile the rectangle once; the outline (boundary_facets)
+// is the same as the alternating triangulation's, each edge once.
+TEST(Triangulation, CocircularBothKeepsBothDiagonalsAtHalfWeight) {
+  const int nx = 7, ny = 5;
+  const double h = 0.1;
+  std::vector<double> x, y;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      x.push_back(0.3 + i * h);
+      y.push_back(-0.2 + j * h);
+    }
+  tsph::VirtualOptions opts;
+  const tsph::Mesh alt = tsph::delaunay_mesh(x, y, opts);
+  EXPECT_TRUE(alt.weight.empty());
+  opts.cocircular = tsph::Cocircular::Both;
+  const tsph::Mesh both = tsph::delaunay_mesh(x, y, opts);
+  ASSERT_EQ(both.cells.size(), 4u * (nx - 1) * (ny - 1));
+  ASSERT_EQ(both.weight.size(), both.cells.size());
+  double total = 0;
+  std::set<std::array<int, 3>> distinct;
+  for (std::size_t c = 0; c < both.cells.size(); ++c) {
+    const auto& v = both.cells[c];
+    const double twice = (x[v[1]] - x[v[0]]) * (y[v[2]] - y[v[0]]) -
+                         (x[v[2]] - x[v[0]]) * (y[v[1]] - y[v[0]]);
+    EXPECT_NEAR(twice, h * h, 1e-14) << "cell " << c << " not counter-clockwise, or not half a square";
+    EXPECT_EQ(both.weight[c], 0.5) << "cell " << c;
+    EXPECT_EQ(v[0], *std::min_element(v.begin(), v.end())) << "cell " << c << " not rotated";
+    total += both.weight_of(c) * 0.5 * twice;
+    distinct.insert(v);
+  }
+  EXPECT_EQ(distinct.size(), both.cells.size()) << "a triangle is listed twice";
+  EXPECT_TRUE(std::is_sorted(both.cells.begin(), both.cells.end()));
+  EXPECT_NEAR(total, (nx - 1) * (ny - 1) * h * h, 1e-13);
+  const auto outline = tsph::boundary_facets(both);
+  EXPECT_EQ(outline.size(), std::size_t(2 * (nx - 1) + 2 * (ny - 1)));
+  auto edges = [](const std::vector<std::array<int, 3>>& f) {
+    std::set<std::pair<int, int>> e;
+    for (const auto& t : f) e.insert({std::min(t[0], t[1]), std::max(t[0], t[1])});
+    return e;
+  };
+  EXPECT_EQ(edges(outline), edges(tsph::boundary_facets(alt)));
+  EXPECT_EQ(edges(outline).size(), outline.size());
 }

@@ -211,6 +211,7 @@ void compare_with_reference(const Scene& base) {
   const auto init = tsph::build_initial_state(scene);
   tsph::reference::RefMesh mesh;
   mesh.cells = init.mesh.cells;
+  mesh.weight = init.mesh.weight;
   const auto ref = reference_fields(
       tsph::reference::run_reference(scene, to_reference(init), mesh, scene.time.dt, steps), Dim);
 
@@ -270,6 +271,18 @@ TEST(ReferenceVsParallel, Plate2DJaumann) { compare_with_reference<2, E<false, t
 TEST(ReferenceVsParallel, Plate2DMoving) { compare_with_reference<2, E<true, false>>(plate_scene(tsph::FiChoice::LinearExact)); }
 TEST(ReferenceVsParallel, Plate2DMovingJaumann) { compare_with_reference<2, E<true, true>>(plate_scene(tsph::FiChoice::LinearExact)); }
 TEST(ReferenceVsParallel, Plate2DMovingJaumannPaperFi) { compare_with_reference<2, E<true, true>>(plate_scene(tsph::FiChoice::Paper)); }
+/// The plate on a square lattice (no jitter) with cocircular = "both": both diagonals of every
+/// square at half weight (Mesh::weight), so the weighted volumes reach every kernel.
+Scene lattice_both(Scene s) {
+  s.particles.jitter = 0;
+  s.virtuals.cocircular = tsph::Cocircular::Both;
+  const auto init = tsph::build_initial_state(s);
+  EXPECT_EQ(init.mesh.weight.size(), init.mesh.cells.size());
+  EXPECT_EQ(init.mesh.cells.size(), 4u * 8 * 6) << "four half-weight triangles per square";
+  return s;
+}
+TEST(ReferenceVsParallel, Plate2DLatticeBothDiagonals) { compare_with_reference<2, E<false, false>>(lattice_both(plate_scene(tsph::FiChoice::LinearExact))); }
+TEST(ReferenceVsParallel, Plate2DLatticeBothDiagonalsMovingJaumann) { compare_with_reference<2, E<true, true>>(lattice_both(plate_scene(tsph::FiChoice::LinearExact))); }
 
 // ---- loop strategies and particle orders (pair_sources.hpp, bench_step's knobs) --------------
 
@@ -389,6 +402,7 @@ void compare_orders(const Scene& base) {
 TEST(ParticleOrders, Bar1DIsTheSameRunRenumbered) { compare_orders<1>(bar_scene(tsph::FiChoice::LinearExact)); }
 TEST(ParticleOrders, Plate2DIsTheSameRunRenumbered) { compare_orders<2>(plate_scene(tsph::FiChoice::LinearExact)); }
 TEST(ParticleOrders, DiskOutwardEdgeIsTheSameRunRenumbered) { compare_orders<2>(midpoint(disk_scene())); }
+TEST(ParticleOrders, Plate2DLatticeBothDiagonalsIsTheSameRunRenumbered) { compare_orders<2>(lattice_both(plate_scene(tsph::FiChoice::LinearExact))); }
 
 using tsph::testing::linear;
 

@@ -38,6 +38,7 @@ RUNS = {
     "velocity filter R=3Δx": ["tip_filter.radius_spacings=3"],
     "velocity filter R=6Δx, strength 0.5": ["tip_filter.radius_spacings=6", "tip_filter.strength=0.5"],
     "velocity+stress filter R=3Δx": ["tip_filter.radius_spacings=3", 'tip_filter.fields="both"'],
+    "both diagonals, no filter": ['virtual.cocircular="both"'],
 }
 
 

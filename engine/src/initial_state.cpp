@@ -21,6 +21,7 @@ std::vector<double> cell_measures(const Mesh& mesh, const std::vector<double>& x
       m[c] = 0.5 * ((x[v[1]] - x[v[0]]) * (y[v[2]] - y[v[0]]) -
                     (x[v[2]] - x[v[0]]) * (y[v[1]] - y[v[0]]));
     }
+    m[c] *= mesh.weight_of(c);
   }
   return m;
 }
@@ -72,6 +73,8 @@ void boundary_neighbours(const Mesh& mesh, std::size_t n, std::vector<int>& prev
   for (const auto& c : mesh.cells)
     for (int q = 0; q < 3; ++q) edges.push_back({c[q], c[(q + 1) % 3]});
   std::sort(edges.begin(), edges.end());
+  // Two half-weight cells (cocircular = "both") hold an outline edge the same way round.
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
   for (const auto& [a, b] : edges) {
     if (std::binary_search(edges.begin(), edges.end(), std::make_pair(b, a))) continue;
     if (next[a] >= 0 || prev[b] >= 0)
@@ -362,10 +365,9 @@ std::vector<int> reorder_particles(InitialState& s, ParticleOrder order, double 
       if (j >= 0) j = new_of[j];
   for (auto& c : s.mesh.cells) {
     for (int q = 0; q < s.dim + 1; ++q) c[q] = new_of[c[q]];
-    if (s.dim == 2) std::rotate(c.begin(), std::min_element(c.begin(), c.end()), c.end());
-    else if (c[1] < c[0]) std::swap(c[0], c[1]);  // 1D segments: measure is |x_b − x_a|
+    if (s.dim == 1 && c[1] < c[0]) std::swap(c[0], c[1]);  // 1D segments: measure is |x_b − x_a|
   }
-  std::sort(s.mesh.cells.begin(), s.mesh.cells.end());
+  sort_cells(s.mesh);
   return new_of;
 }
 

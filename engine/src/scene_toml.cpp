@@ -693,7 +693,7 @@ VirtualOptions parse_virtual(const TableReader& root) {
   if (!root.has("virtual")) return v;
   const Context& c = root.context();
   const TableReader r(c, root.subtable("virtual"), "virtual",
-                      {"max_edge_m", "barriers_m", "min_area_ratio", "max_aspect"});
+                      {"max_edge_m", "barriers_m", "min_area_ratio", "max_aspect", "cocircular"});
   v.max_edge = r.number("max_edge_m", INF);
   if (!(v.max_edge > 0)) r.fail("max_edge_m", "must be > 0, got " + fmt(v.max_edge));
   if (r.has("barriers_m")) {
@@ -709,6 +709,13 @@ VirtualOptions parse_virtual(const TableReader& root) {
     r.fail("min_area_ratio", "must be in (0, 1), got " + fmt(v.min_area_ratio));
   v.max_aspect = r.number("max_aspect", v.max_aspect);
   if (!(v.max_aspect > 1)) r.fail("max_aspect", "must be > 1, got " + fmt(v.max_aspect));
+  const std::string cocircular = r.string("cocircular", "alternate");
+  if (cocircular == "alternate")
+    v.cocircular = Cocircular::Alternate;
+  else if (cocircular == "both")
+    v.cocircular = Cocircular::Both;
+  else
+    r.fail("cocircular", "must be \"alternate\" or \"both\", got " + quoted(cocircular));
   return v;
 }
 

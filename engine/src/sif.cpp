@@ -106,7 +106,8 @@ SifSampler::SifSampler(const Scene& scene, const InitialState& init) {
   std::map<int, std::size_t> slot;
   for (std::size_t k = 0; k < particles_.size(); ++k) slot.emplace(particles_[k], k);
   if (init.mesh.dim == 2)
-    for (const auto& c : init.mesh.cells) {
+    for (std::size_t k = 0; k < init.mesh.cells.size(); ++k) {
+      const auto& c = init.mesh.cells[k];
       const double q[3] = {weight(c[0]), weight(c[1]), weight(c[2])};
       if (q[0] == 0 && q[1] == 0 && q[2] == 0) continue;
       Cell cell;
@@ -114,7 +115,7 @@ SifSampler::SifSampler(const Scene& scene, const InitialState& init) {
       const double y[3] = {init.y[c[0]], init.y[c[1]], init.y[c[2]]};
       const double twice = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
       if (!(std::abs(twice) > 0)) continue;
-      cell.area = 0.5 * std::abs(twice);
+      cell.area = 0.5 * std::abs(twice) * init.mesh.weight_of(k);
       for (int a = 0; a < 3; ++a) {
         const int b = (a + 1) % 3, d = (a + 2) % 3;
         cell.gx[a] = (y[b] - y[d]) / twice;

@@ -56,16 +56,22 @@ std::vector<std::array<int, 3>> boundary_facets(const Mesh& mesh) {
       if (e.first == 1) out.push_back({a, e.second, -1});
     return out;
   }
-  // Edge (low, high) -> how many cells hold it, and the first one's (a, b, c).
-  std::map<std::pair<int, int>, std::pair<int, std::array<int, 3>>> seen;
+  // Directed edge a→b (counter-clockwise in its cell) -> the first cell's (a, b, c). A facet is
+  // on the boundary when no cell holds it the other way round (two half-weight cells of a
+  // cocircular quad may hold the same outline edge in the same direction: one facet).
+  std::map<std::pair<int, int>, std::array<int, 3>> held;
   for (const auto& c : mesh.cells)
     for (int k = 0; k < 3; ++k) {
       const int a = c[k], b = c[(k + 1) % 3], o = c[(k + 2) % 3];
-      auto& e = seen[{std::min(a, b), std::max(a, b)}];
-      if (e.first++ == 0) e.second = {a, b, o};
+      held.emplace(std::make_pair(a, b), std::array<int, 3>{a, b, o});
     }
-  for (const auto& [key, e] : seen)
-    if (e.first == 1) out.push_back(e.second);
+  std::map<std::pair<int, int>, std::array<int, 3>> out_sorted;  // by (low, high), as before
+  for (const auto& [key, f] : held)
+    if (!held.count({key.second, key.first}))
+      out_sorted.emplace(std::make_pair(std::min(key.first, key.second),
+                                        std::max(key.first, key.second)),
+                         f);
+  for (const auto& [key, f] : out_sorted) out.push_back(f);
   return out;
 }
 
@@ -99,6 +105,12 @@ Mesh delaunay_mesh(const std::vector<double>& x, const std::vector<double>& y,
     return std::abs(det) <= COCIRCULAR_TOL * scale * scale;
   };
   std::vector<std::pair<Delaunay::Vertex_handle, Delaunay::Vertex_handle>> to_flip;
+  // Both: the faces of a cocircular quad get weight ½ and the quad's other two triangles are
+  // added (½ each). A face is used by one such quad at most (the first met).
+  std::map<Delaunay::Face_handle, int> half_face;
+  std::vector<std::array<Point, 4>> quads;  // (a, b, c, d): diagonal ab, other corners c, d
+  std::vector<std::array<int, 4>> quad_ids;
+  const bool both = opts.cocircular == Cocircular::Both;
   for (auto e = dt.finite_edges_begin(); e != dt.finite_edges_end(); ++e) {
     auto f = e->first;
     const int i = e->second;
@@ -109,6 +121,13 @@ Mesh delaunay_mesh(const std::vector<double>& x, const std::vector<double>& y,
     const Point pa = va->point(), pb = vb->point(), pc = vc->point(), pd = vd->point();
     if (!nearly_cocircular(pa, pb, pc, pd)) continue;
     if (!segments_cross(pa, pb, pc, pd)) continue;  // a strictly convex quad: the flip is valid
+    if (both) {
+      if (half_face.count(f) || half_face.count(g)) continue;
+      half_face[f] = half_face[g] = 1;
+      quads.push_back({pa, pb, pc, pd});
+      quad_ids.push_back({va->info(), vb->info(), vc->info(), vd->info()});
+      continue;
+    }
     const double x0 = std::min({pa.x(), pb.x(), pc.x(), pd.x()});
     const double x1 = std::max({pa.x(), pb.x(), pc.x(), pd.x()});
     const double y0 = std::min({pa.y(), pb.y(), pc.y(), pd.y()});
@@ -134,29 +153,65 @@ Mesh delaunay_mesh(const std::vector<double>& x, const std::vector<double>& y,
     bar_b.emplace_back(b[2], b[3]);
   }
   const double max_edge2 = opts.max_edge * opts.max_edge;
-  for (auto f = dt.finite_faces_begin(); f != dt.finite_faces_end(); ++f) {
-    std::array<int, 3> c{f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()};
-    bool keep = true;
-    for (int k = 0; k < 3 && keep; ++k) {
-      const Point& p = f->vertex(k)->point();
-      const Point& q = f->vertex((k + 1) % 3)->point();
-      if (CGAL::squared_distance(p, q) > max_edge2) keep = false;
-      for (std::size_t b = 0; b < bar_a.size() && keep; ++b)
-        if (segments_cross(p, q, bar_a[b], bar_b[b])) keep = false;
+  const auto kept = [&](const Point* p) {
+    for (int k = 0; k < 3; ++k) {
+      const Point& a = p[k];
+      const Point& b = p[(k + 1) % 3];
+      if (CGAL::squared_distance(a, b) > max_edge2) return false;
+      for (std::size_t q = 0; q < bar_a.size(); ++q)
+        if (segments_cross(a, b, bar_a[q], bar_b[q])) return false;
     }
-    if (keep)
-      m.cells.push_back(c);
-    else
+    return true;
+  };
+  for (auto f = dt.finite_faces_begin(); f != dt.finite_faces_end(); ++f) {
+    const Point p[3] = {f->vertex(0)->point(), f->vertex(1)->point(), f->vertex(2)->point()};
+    if (!kept(p)) {
       ++m.dropped;
+      continue;
+    }
+    m.cells.push_back({f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()});
+    if (both) m.weight.push_back(half_face.count(f) ? 0.5 : 1.0);
   }
-  // Fixed order whatever CGAL's internal order: sort by vertex indices.
-  for (auto& c : m.cells) {
-    // rotate so the smallest index comes first (keeps the orientation)
-    auto it = std::min_element(c.begin(), c.end());
-    std::rotate(c.begin(), it, c.end());
-  }
-  std::sort(m.cells.begin(), m.cells.end());
+  // The other diagonal's two triangles (c, d, a) and (c, d, b) of each quad, counter-clockwise.
+  for (std::size_t q = 0; q < quads.size(); ++q)
+    for (int side = 0; side < 2; ++side) {
+      Point p[3] = {quads[q][2], quads[q][3], quads[q][side]};
+      std::array<int, 3> c{quad_ids[q][2], quad_ids[q][3], quad_ids[q][side]};
+      if (CGAL::orientation(p[0], p[1], p[2]) == CGAL::CLOCKWISE) {
+        std::swap(p[0], p[1]);
+        std::swap(c[0], c[1]);
+      }
+      if (!kept(p)) {
+        ++m.dropped;
+        continue;
+      }
+      m.cells.push_back(c);
+      m.weight.push_back(0.5);
+    }
+  sort_cells(m);
   return m;
+}
+
+void sort_cells(Mesh& m) {
+  // rotate so the smallest index comes first (keeps the orientation), then sort
+  if (m.dim == 2)
+    for (auto& c : m.cells) std::rotate(c.begin(), std::min_element(c.begin(), c.end()), c.end());
+  if (m.weight.empty()) {
+    std::sort(m.cells.begin(), m.cells.end());
+    return;
+  }
+  std::vector<std::size_t> order(m.cells.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return m.cells[a] < m.cells[b]; });
+  std::vector<std::array<int, 3>> cells(order.size());
+  std::vector<double> weight(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    cells[k] = m.cells[order[k]];
+    weight[k] = m.weight[order[k]];
+  }
+  m.cells = std::move(cells);
+  m.weight = std::move(weight);
 }
 
 void generate_layout(const ParticleLayout& L, std::vector<double>& x, std::vector<double>& y) {

@@ -96,6 +96,10 @@
 //   barriers_m = [[x0, y0, x1, y1], ...]      [none] drop triangles with an edge crossing one
 //   min_area_ratio = 1e-3                     [1e-3] re-triangulate below this area / initial
 //   max_aspect = 10                           [10] re-triangulate above this aspect ratio
+//   cocircular = "alternate" | "both"         ["alternate"] four cocircular particles (a square
+//                                             of a lattice): one diagonal, alternating square
+//                                             by square, or both triangulations at half weight
+//                                             (no period-two structure; twice the cells there)
 //
 //   [[crack]]                                 straight cracks (2D; method.md §5.7), axis-aligned
 //   mouth_m = [x, y]                          the end on the body's boundary
@@ -259,7 +263,11 @@ struct Probe {
   std::array<double, 2> at{0, 0};
 };
 
+/// How a quad of four cocircular real particles (Delaunay is not unique there) is split.
+enum class Cocircular { Alternate, Both };
+
 struct VirtualOptions {
+  Cocircular cocircular = Cocircular::Alternate;
   double max_edge = std::numeric_limits<double>::infinity();
   std::vector<std::array<double, 4>> barriers;
   double min_area_ratio = 1e-3;

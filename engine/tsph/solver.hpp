@@ -159,6 +159,7 @@ class Solver {
     for (std::size_t i = 0; i < hc.extent(0); ++i)
       for (int k = 0; k < 3; ++k) cells[3 * i + k] = hc(i, k);
     c.integers["virtual.cells"] = cells;
+    if (!cell_weight_host_.empty()) c.reals["virtual.weight"] = cell_weight_host_;
     c.integers["solver.step"] = {step_};
     c.integers["solver.retriangulations"] = {retriangulations_};
     c.reals["solver.time"] = {t_};
@@ -177,6 +178,7 @@ class Solver {
     mesh.dim = Dim;
     for (std::size_t i = 0; i + 2 < cells.size(); i += 3)
       mesh.cells.push_back({int(cells[i]), int(cells[i + 1]), int(cells[i + 2])});
+    if (c.reals.count("virtual.weight")) mesh.weight = c.real("virtual.weight");
     set_mesh(mesh);
     const char* axis[3] = {"x", "y", "z"};
     for (int d = 0; d < Dim; ++d) {
@@ -481,6 +483,13 @@ class Solver {
     for (std::size_t c = 0; c < nc; ++c)
       for (int k = 0; k < 3; ++k) hc(c, k) = mesh.cells[c][k];
     Kokkos::deep_copy(cells_, hc);
+    cell_weight_host_ = mesh.weight;
+    cell_weight_ = Field("tsph::virtual::weight", mesh.weight.empty() ? 0 : nc);
+    if (!mesh.weight.empty()) {
+      auto hw = Kokkos::create_mirror_view(cell_weight_);
+      for (std::size_t c = 0; c < nc; ++c) hw(c) = Scalar(mesh.weight[c]);
+      Kokkos::deep_copy(cell_weight_, hw);
+    }
     // Incident cells of every real particle (CSR), for the volumes: gather, not scatter.
     std::vector<int> count(n + 1, 0);
     for (std::size_t c = 0; c < nc; ++c)
@@ -597,6 +606,8 @@ class Solver {
     const auto vvol = virt_.volume();
     const auto cells = cells_;
     const auto area0 = area0_;
+    const auto weight = cell_weight_;
+    const bool weighted = cell_weight_.extent(0) > 0;
     const bool fresh = mesh_fresh_;
     const Scalar min_ratio = Scalar(scene_.virtuals.min_area_ratio);
     const Scalar max_aspect = Scalar(scene_.virtuals.max_aspect);
@@ -604,7 +615,7 @@ class Solver {
     Kokkos::parallel_reduce(
         "tsph::geometry::virtual", Kokkos::RangePolicy<ExecSpace>(exec_, 0, virt_.size()),
         KOKKOS_LAMBDA(const int c, int& worst) {
-          captures(x, vx, cells, area0, fresh, min_ratio, max_aspect);
+          captures(x, vx, cells, area0, weight, weighted, fresh, min_ratio, max_aspect);
           Scalar measure;
           bool degraded = false;
           if constexpr (Dim == 1) {
@@ -628,7 +639,7 @@ class Solver {
             degraded = !(measure > 0) || measure < min_ratio * area0(c) ||
                        lmax > max_aspect * 2 * measure;
           }
-          vvol(c) = measure;
+          vvol(c) = weighted ? measure * weight(c) : measure;
           if (degraded && c < worst) worst = c;
         },
         Kokkos::Min<int>(first));
@@ -966,6 +977,8 @@ class Solver {
   Kokkos::Array<Field, Dim> disp_;
   Kokkos::View<int* [3], Mem> cells_;
   Kokkos::View<int* [3], Mem> facets_;  // boundary_facets() of the cells
+  Field cell_weight_;                     // Mesh::weight (empty: all 1)
+  std::vector<double> cell_weight_host_;  // the same, for checkpoints
   Kokkos::View<int*, Mem> incident_offsets_, incident_;
   Kokkos::View<int*, Mem> real_face_, real_crack_, virtual_face_, virtual_crack_;
   PairWeights<Dim, Scalar, Mem> to_virtual_, to_real_;

@@ -13,14 +13,22 @@ namespace tsph {
 struct Mesh {
   int dim = 1;
   std::vector<std::array<int, 3>> cells;
+  /// Volume weight of each cell; empty: all 1. Cocircular = "both" gives the four triangles of
+  /// both diagonals of a cocircular quad ½ each, so the quad's area is counted once.
+  std::vector<double> weight;
   std::size_t dropped = 0;  // triangles removed by the scene's rules (outside the body)
+  double weight_of(std::size_t c) const { return weight.empty() ? 1.0 : weight[c]; }
 };
+
+/// Sorts the cells by their vertex indices (a fixed order whatever CGAL's), weights alongside.
+void sort_cells(Mesh& mesh);
 
 /// 1D: segments between consecutive particles in increasing x.
 Mesh segment_mesh(const std::vector<double>& x);
 
 /// 2D: Delaunay triangulation of (x, y). Where four points are cocircular (a square lattice) the
-/// diagonal is chosen deterministically, alternating cell by cell. Triangles with an edge longer
+/// diagonal is chosen deterministically, alternating cell by cell (opts.cocircular = Alternate),
+/// or both diagonals' triangles are kept at half weight (Both). Triangles with an edge longer
 /// than opts.max_edge or crossing one of opts.barriers are dropped and counted.
 Mesh delaunay_mesh(const std::vector<double>& x, const std::vector<double>& y,
                    const VirtualOptions& opts);

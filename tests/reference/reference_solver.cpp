@@ -277,9 +277,10 @@ RefGeometry cell_geometry(int dim, const RefMesh& mesh,
            << ") is inverted or degenerate, area " << area;
         throw std::runtime_error(os.str());
       }
+      const double volume = mesh.weight.empty() ? area : area * mesh.weight[k];
       g.virtual_x[k] = {(A[0] + B[0] + Cc[0]) / 3.0, (A[1] + B[1] + Cc[1]) / 3.0};
-      g.virtual_volume[k] = area;
-      for (int q = 0; q < 3; ++q) g.real_volume[c[q]] += area / 3.0;
+      g.virtual_volume[k] = volume;
+      for (int q = 0; q < 3; ++q) g.real_volume[c[q]] += volume / 3.0;
     }
   }
   return g;

@@ -21,6 +21,7 @@ struct RefState {
 /// Virtual-particle cells: 1D segments {a, b, -1}; 2D triangles {a, b, c} counter-clockwise.
 struct RefMesh {
   std::vector<std::array<int, 3>> cells;
+  std::vector<double> weight;  // volume weight of each cell (empty: all 1)
 };
 
 /// Runs `steps` time steps of size dt from `initial` (real particles at time initial.t).
