@@ -123,12 +123,14 @@ int disk(const std::string& src, const std::string& path, int every,
   std::ofstream out(path);
   out.precision(10);
   out << "t,revolutions,angle,angular_momentum_drift,energy_drift,kinetic,strain,max_rr,max_tt,"
-         "centre_rr,disorder,min_distance,worst_r,expansion,residual,inertia_drift,centre_drift,shape_disorder\n";
+         "centre_rr,disorder,min_distance,worst_r,expansion,residual,inertia_drift,centre_drift,shape_disorder,non_affine\n";
+  const auto neighbours = mesh_neighbours(init.mesh, init.size());
   std::vector<double> mean_rr(init.size(), 0), mean_tt(init.size(), 0), mean_r(init.size(), 0);
   int n_mean = 0;
   double l0 = 0, e0 = 0, worst_l = 0, worst_e = 0, worst_rr = 0, worst_dis = 0, first_dis = 0;
   double quarter_dis = 0, last_dis = 0, sum_centre = 0, last_dl = 0, i0 = 0;
   double quarter_res = 0, last_res = 0, last_exp = 0, last_cm = 0, quarter_sh = 0, last_sh = 0;
+  double quarter_na = 0, last_na = 0, worst_na = 0;
   long n_centre = 0;
   std::string failure;
   long done = 0;
@@ -158,6 +160,10 @@ int disk(const std::string& src, const std::string& path, int every,
       last_cm = d.centre_drift;
       if (4 * n <= steps) quarter_sh = d.shape_disorder;
       last_sh = d.shape_disorder;
+      const double na = non_affine_disorder(h, init.x, init.y, neighbours, scene.min_spacing());
+      if (4 * n <= steps) quarter_na = na;
+      last_na = na;
+      worst_na = std::max(worst_na, na);
       last_dl = dl;
       if (n > 0) {
         sum_centre += d.centre_rr;
@@ -167,7 +173,7 @@ int disk(const std::string& src, const std::string& path, int every,
           << ',' << k << ',' << e << ',' << d.max_rr << ',' << d.max_tt << ',' << d.centre_rr << ','
           << d.disorder << ',' << d.min_distance << ',' << worst_radius(h, cx, cy) << ','
           << d.expansion << ',' << d.residual << ',' << d.inertia / i0 - 1 << ','
-          << d.centre_drift << ',' << d.shape_disorder << '\n';
+          << d.centre_drift << ',' << d.shape_disorder << ',' << na << '\n';
       if (20 * n >= steps && worst_rr <= 2.5) {
         for (std::size_t i = 0; i < h.size(); ++i) {
           double r, srr, stt;
@@ -208,10 +214,11 @@ int disk(const std::string& src, const std::string& path, int every,
       "σ_rr/σ_ref %.3f  disorder first %.3e quarter %.3e last %.3e max %.3e  mean-stress L2 "
       "error (stable part) %.3f %%\n"
       "disk: expansion at the end %.3e (of the radius)  residual disorder quarter %.3e last %.3e"
-      "  centre-of-mass drift at the end %.3e Δx  shape disorder quarter %.3e last %.3e\n",
+      "  centre-of-mass drift at the end %.3e Δx  shape disorder quarter %.3e last %.3e\n"
+      "disk: non-affine disorder (D²_min) quarter %.3e last %.3e max %.3e Δx\n",
       worst_l, last_dl, worst_e, worst_rr, n_centre > 0 ? sum_centre / n_centre : NAN, first_dis,
       quarter_dis, last_dis, worst_dis, n_mean > 0 ? 100 * std::sqrt(e2 / x2) : NAN, last_exp,
-      quarter_res, last_res, last_cm, quarter_sh, last_sh);
+      quarter_res, last_res, last_cm, quarter_sh, last_sh, quarter_na, last_na, worst_na);
   return failure.empty() ? 0 : 3;
 }
 

@@ -257,6 +257,25 @@ TEST(Cases, StableCourantLimits) {
   EXPECT_NO_THROW(tsph::check_courant(allowed, 2.0));
 }
 
+TEST(Cases, RunawayAdviceFollowsTheCourantNumber) {
+  // The runaway guard's advice (stability.hpp): above the limit lower C; below half of it raise
+  // C (a small time step is then the likelier cause); in between say neither is sure.
+  const auto s = tsph::load_scene(case_path("shock_bar"), {"kernel.support_ratio=2.4"});
+  const std::string above = tsph::runaway_advice(s, 1.1), well_below = tsph::runaway_advice(s, 0.3),
+                    near = tsph::runaway_advice(s, 0.8);
+  EXPECT_NE(above.find("C = 1.1 is above the measured stable limit 1.02"), std::string::npos)
+      << above;
+  EXPECT_NE(above.find("lower time.courant"), std::string::npos) << above;
+  EXPECT_NE(well_below.find("C = 0.3 is well below"), std::string::npos) << well_below;
+  EXPECT_NE(well_below.find("Raise time.courant"), std::string::npos) << well_below;
+  EXPECT_NE(near.find("C = 0.8 is below the measured stable limit 1.02"), std::string::npos)
+      << near;
+  EXPECT_EQ(near.find("Raise time.courant"), std::string::npos) << near;
+  const auto wide = tsph::load_scene(case_path("shock_bar"), {"kernel.support_ratio=3.6"});
+  EXPECT_NE(tsph::runaway_advice(wide, 0.3).find("above the measured stable limit 0"),
+            std::string::npos);
+}
+
 TEST(Cases, VibratingBarCompact) {
   const auto scene = tsph::load_scene(case_path("vibrating_bar"));
   const auto s = run_case(scene, "vibrating_bar");

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <random>
 #include <string>
 
 #include "tsph/baselines.hpp"
@@ -111,10 +112,39 @@ end_s = 1.0
   EXPECT_THROW(parse_scene(text, "rect.toml"), SceneError);
 }
 
+// non_affine_disorder (baselines.hpp): 0 for any affine map of the layout (rotation, shear,
+// stretch, translation), and the size of a particle-scale perturbation when one is added.
+TEST(DiskLayout, NonAffineDisorderSeesOnlyParticleScaleIrregularity) {
+  const Scene scene = load_scene(DISK, {"particles.rings=4", "particles.jitter=0.2"});
+  const InitialState init = build_initial_state(scene);
+  const auto nb = mesh_neighbours(init.mesh, init.size());
+  const double dx = scene.min_spacing(), c = std::cos(0.7), s = std::sin(0.7);
+  HostState<2> h;
+  h.x[0].resize(init.size());
+  h.x[1].resize(init.size());
+  h.m.assign(init.size(), 1.0);
+  for (std::size_t i = 0; i < init.size(); ++i) {
+    const double a = 1.01 * init.x[i] + 0.02 * init.y[i], b = 0.99 * init.y[i];
+    h.x[0][i] = c * a - s * b + 0.3;
+    h.x[1][i] = s * a + c * b - 0.1;
+  }
+  EXPECT_LT(non_affine_disorder(h, init.x, init.y, nb, dx), 1e-12);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (std::size_t i = 0; i < init.size(); ++i)
+    for (int d = 0; d < 2; ++d) h.x[std::size_t(d)][i] += 1e-3 * dx * u(rng);
+  const double na = non_affine_disorder(h, init.x, init.y, nb, dx);
+  std::cout << "[ measured ] random ±1e-3 Δx on an affine map: non-affine disorder " << na
+            << " Δx\n";
+  EXPECT_GT(na, 3e-4);
+  EXPECT_LT(na, 3e-3);
+}
+
 // ---- the spinning disk ------------------------------------------------------------------------
 
 struct DiskRun {
   std::vector<DiskSample> samples;
+  std::vector<double> non_affine;  // non_affine_disorder at each sample, / Δx
   double l0 = 0, e0 = 0, dt = 0, sigma_ref = 0;
   double max_l_drift = 0, max_e_drift = 0, max_stress = 0, mean_centre = 0;
   std::string failure;
@@ -141,12 +171,16 @@ DiskRun spin(const std::vector<std::string>& ov, Edge edge, long steps, int ever
   run.sigma_ref = exact.sigma_ref();
   Solver<2, double, EffectSet<true, true>, Kokkos::DefaultExecutionSpace> solver(scene, init,
                                                                                  run.dt);
+  const auto neighbours = mesh_neighbours(init.mesh, init.size());
   try {
     for (long n = 0; n <= steps; ++n) {
       if (n % every == 0) {
         const auto [k, e] = solver.energy();
-        const DiskSample d = disk_sample(host_state_of_set(solver.real()), solver.time(), init.x,
-                                         init.y, exact, 0, 0, scene.min_spacing(), k, e);
+        const auto h = host_state_of_set(solver.real());
+        const DiskSample d = disk_sample(h, solver.time(), init.x, init.y, exact, 0, 0,
+                                         scene.min_spacing(), k, e);
+        run.non_affine.push_back(
+            non_affine_disorder(h, init.x, init.y, neighbours, scene.min_spacing()));
         if (n == 0) {
           run.l0 = d.angular_momentum;
           run.e0 = k + e;
@@ -170,7 +204,9 @@ DiskRun spin(const std::vector<std::string>& ov, Edge edge, long steps, int ever
             << run.max_stress << ", mean centre σ_rr/σ_ref " << run.mean_centre << ", disorder "
             << run.samples.back().disorder << " (at a quarter of the run "
             << run.samples[run.samples.size() / 4].disorder << "), residual disorder "
-            << run.samples.back().residual << ", expansion " << run.samples.back().expansion
+            << run.samples.back().residual << ", non-affine disorder " << run.non_affine.back()
+            << " (at a quarter " << run.non_affine[run.non_affine.size() / 4] << "), expansion "
+            << run.samples.back().expansion
             << (run.failure.empty() ? "" : ", " + run.failure) << "\n";
   return run;
 }
@@ -308,7 +344,11 @@ TEST(SpinningDisk, OneRevolutionConservesAndStaysBounded) {
 // below are from before that change. Nearly all of it is a drift of the whole disk: its centre of
 // mass moves by 3.05e-3 Δx (the discrete forces do not sum to zero exactly); what is left after
 // removing that translation, the rotation and a uniform scale (DiskSample::shape_disorder)
-// still grows linearly, 3.9e-5 → 1.7e-4 Δx (4.3 times). Rings 5: |ΔL/L0| 1.5e-4 (fails),
+// still grows linearly, 3.9e-5 → 1.7e-4 Δx (4.3 times). The non-affine displacement alone
+// (non_affine_disorder: D²_min over each particle's first ring of cell neighbours, so any rigid
+// motion and any smooth deformation, the breathing included, count 0) grows the same way: 4.1e-5
+// → 2.0e-4 Δx at rings 10 (4.9 times, nearly linear in time): a genuine, slow drift of the
+// arrangement, not only the translation. Rings 5: |ΔL/L0| 1.5e-4 (fails),
 // disorder 4.5e-4 → 1.9e-3 Δx (centre of mass 1.9e-3, shape 9.2e-5 → 3.7e-4); rings 20: |ΔL/L0|
 // 1.6e-6, |ΔE/E0| 4.0e-6, disorder 1.9e-4 → 1.15e-3 Δx. κ = 2.4: an edge mode blows the run up
 // (rings 5 at 0.17 revolution, rings 10 at 0.1).
@@ -324,9 +364,11 @@ TEST(SpinningDisk, DISABLED_OneRevolution) {
   EXPECT_LT(run.max_e_drift, 1e-3);
   EXPECT_LT(run.max_stress, 2.5);
   EXPECT_NEAR(run.mean_centre, 1.0, 0.3);
-  // No growth of disorder: the last quarter no more disordered than the first.
+  // No growth of disorder: the last quarter no more disordered than the first, both as the
+  // distance from the best rigid rotation and as the non-affine (D²_min) part alone.
   const std::size_t n = run.samples.size();
   EXPECT_LT(run.samples[n - 1].disorder, 2 * run.samples[n / 4].disorder);
+  EXPECT_LT(run.non_affine[n - 1], 2 * run.non_affine[n / 4]);
 }
 
 }  // namespace

@@ -181,7 +181,39 @@ TEST(LongRun, WideSupportInsideVonNeumannLimitIsCaught) {
               s.steps);
   EXPECT_EQ(s.status, "failed");
   EXPECT_NE(s.message.find("runaway energy"), std::string::npos) << s.message;
+  EXPECT_NE(s.message.find("above the measured stable limit"), std::string::npos) << s.message;
+  EXPECT_NE(s.message.find("lower time.courant"), std::string::npos) << s.message;
   EXPECT_LT(s.steps, 8334);
+}
+
+TEST(SmallCourant, BreathingDiskRunsAwayWhenTheTimeStepIsSmall) {
+  // Failure shown: a growing mode at a small Courant number. The disk of the rotation case (rings
+  // 5, κ = 1.8, its traction-free rim) at rest in space, breathing (v = 10 s⁻¹ · x, σ = 0), fixed
+  // particles, over 0.314 s (about 1700 radial transits): stable at C = 0.8 (the measured limit
+  // for κ = 1.8 in 2D is 0.9725), but at C = 0.1 a mode next to r = 0.4 m grows until the
+  // runaway guard stops the run (measured: step 50080, t = 0.1785 s, particle 50 at (0.354,
+  // 0.186)); C = 0.2–0.5 complete. With moving particles, C = 0.2 runs away too
+  // (docs/stability/stability.md, small Courant numbers). The guard then advises raising C.
+  const std::vector<std::string> common{
+      "particles.rings=5", "effects=[]", "time.end_s=0.31416",
+      "initial.velocity_x={ linear = [0.0, 10.0, 0.0] }",
+      "initial.velocity_y={ linear = [0.0, 0.0, 10.0] }"};
+  auto with = [&](const std::string& courant) {
+    auto ov = common;
+    ov.push_back("time.courant=" + courant);
+    return tsph::load_scene(scene_path("spinning_disk"), ov);
+  };
+  const auto ok = run(with("0.8"), "disk_breathing_c0.8");
+  std::printf("[ measured ] breathing disk C = 0.8: %s, %ld steps\n", ok.status.c_str(), ok.steps);
+  EXPECT_EQ(ok.status, "ok") << ok.message;
+  const auto bad = run(with("0.1"), "disk_breathing_c0.1");
+  std::printf("[ measured ] breathing disk C = 0.1: %s at step %ld: %s\n", bad.status.c_str(),
+              bad.steps, bad.message.c_str());
+  EXPECT_EQ(bad.status, "failed");
+  EXPECT_NE(bad.message.find("runaway energy"), std::string::npos) << bad.message;
+  EXPECT_NE(bad.message.find("well below the measured stable limit"), std::string::npos)
+      << bad.message;
+  EXPECT_NE(bad.message.find("Raise time.courant"), std::string::npos) << bad.message;
 }
 
 // ---- Uneven particles -----------------------------------------------------------------------

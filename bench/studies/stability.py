@@ -13,7 +13,10 @@
    long_run_energy.csv / .png.
 3. Uneven particles: the jittered plate over seeds → jitter_seeds.csv.
 4. Crack tip: Model H and Model F to 10 t_c → crack_tip_mode.csv / .png.
-5. stability.md: a table (case | what is measured | bound | measured value).
+5. Small Courant numbers: the breathing disk (cases/stability/spinning_disk.toml, rings 5, at
+   rest in space, v = 10 s⁻¹ · x) over 0.314 s at C = 0.1 … 0.8, fixed and moving particles, κ
+   1.8 and 1.4 → small_courant_disk.csv.
+6. stability.md: a table (case | what is measured | bound | measured value).
 Every figure in stability.md is computed here from the runs' own output files.
 """
 import argparse
@@ -126,6 +129,46 @@ def corner_check(tmp, kappas):
     with cf.ThreadPoolExecutor(2) as ex:
         rows = list(ex.map(one, kappas))
     with open(os.path.join(OUT, "corner_check_2d.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+        w.writeheader()
+        w.writerows(rows)
+    return rows
+
+
+SMALL_C = [0.1, 0.2, 0.3, 0.5, 0.8]
+REGROWTH = 1.1  # stable: E(end) ≤ 1.1 × the smallest E(t) of the run
+
+
+def small_courant(tmp, quick):
+    """The breathing disk at small Courant numbers: the Taylor step's damping is proportional to
+    Δt, so a mode the space discretisation leaves undamped can grow once Δt is small."""
+    effects = {"fixed": "[]", "moving + Jaumann": '["moving-particles", "jaumann"]'}
+    grid = [(e, k, c) for e in effects for k in (1.8, 1.4) for c in (SMALL_C if not quick else [0.1, 0.8])]
+
+    def one(ekc):
+        e, k, c = ekc
+        summ, rc, out = run("cases/stability/spinning_disk.toml",
+                            ["particles.rings=5", f"effects={effects[e]}", f"kernel.support_ratio={k}",
+                             f"time.courant={c}", "time.end_s=0.31416",
+                             "initial.velocity_x={ linear = [0.0, 10.0, 0.0] }",
+                             "initial.velocity_y={ linear = [0.0, 0.0, 10.0] }",
+                             "output.energy_every=20"], tmp)
+        # The scheme damps the breathing strongly (its energy falls to a few per cent), so
+        # a mode growing from that low level is found by the regrowth: the energy at the end
+        # over its smallest value during the run.
+        ok = rc == 0 and summ is not None and summ.get("status") == "ok"
+        tot = read_csv(os.path.join(out, "energy.csv"))["total"]
+        regrowth = float(tot[-1] / tot.min()) if ok and len(tot) else float("inf")
+        shutil.rmtree(out, ignore_errors=True)
+        failed_at = summ["steps"] if summ and not ok else 0
+        return dict(effects=e, kappa=k, courant=c, stable=int(ok and regrowth <= REGROWTH),
+                    exit_code=rc, steps=summ["steps"] if summ else 0, failed_at_step=failed_at,
+                    end_energy_ratio=float(tot[-1] / tot[0]) if ok else float("inf"),
+                    regrowth=regrowth, **blowup_at(summ))
+
+    with cf.ThreadPoolExecutor(2) as ex:
+        rows = list(ex.map(one, grid))
+    with open(os.path.join(OUT, "small_courant_disk.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
         w.writeheader()
         w.writerows(rows)
@@ -362,7 +405,7 @@ def crack(tmp):
     return out
 
 
-def write_md(map_rows, limits, long_rows, jit, gs, cr, corner, wall):
+def write_md(map_rows, limits, long_rows, jit, gs, cr, corner, small, wall):
     L = []
     L.append("# Stability suite: measured figures\n")
     L.append("Written by `./tsph study stability` (bench/studies/stability.py) from the runs' own "
@@ -452,6 +495,39 @@ def write_md(map_rows, limits, long_rows, jit, gs, cr, corner, wall):
     for r in corner:
         L.append(f"| {r['kappa']} | {'yes' if r['stable'] else 'no'} | {r['steps']} | {r['max_energy_ratio']:.4g} "
                  f"| ({r['blowup_x']:.3f}, {r['blowup_y']:.3f}) |")
+    L.append("\n## Small Courant numbers\n")
+    L.append("The disk of the rotation case (cases/stability/spinning_disk.toml: rings 5, 95 "
+             "particles, its traction-free rim) at rest in space and breathing (v = 10 s⁻¹ · x, "
+             "σ = 0) over 0.314 s, about 1700 radial transits (small_courant_disk.csv). Stable = "
+             f"completed with the total energy at the end at most {REGROWTH:g} × its smallest value during the run (the scheme damps the breathing strongly, so a mode growing from a small energy shows as regrowth; each cell gives E(end)/min E and E(end)/E(0)); otherwise the step at "
+             "which the runaway guard stopped it and the particle it named.\n")
+    L.append("| particles | κ | " + " | ".join(f"C = {c:g}" for c in sorted({r['courant'] for r in small})) + " |")
+    L.append("|---|---|" + "---|" * len({r['courant'] for r in small}))
+    for e in dict.fromkeys(r["effects"] for r in small):
+        for k in dict.fromkeys(r["kappa"] for r in small):
+            cells = []
+            for r in sorted((r for r in small if r["effects"] == e and r["kappa"] == k), key=lambda r: r["courant"]):
+                if r["stable"]:
+                    cells.append(f"stable ({r['regrowth']:.3g}; {r['end_energy_ratio']:.3g})")
+                elif r["failed_at_step"]:
+                    cells.append(f"**runaway** at step {r['failed_at_step']} ({r['blowup_x']:.2f}, {r['blowup_y']:.2f})")
+                else:
+                    cells.append(f"**regrows** ({r['regrowth']:.3g}; {r['end_energy_ratio']:.3g})")
+            L.append(f"| {e} | {k} | " + " | ".join(cells) + " |")
+    L.append("\nThe Taylor step's own damping is proportional to Δt (its second-order term), so a "
+             "mode the space discretisation leaves undamped, here in the interior of the ring "
+             "layout, can grow once Δt is small enough: a lower bound on C for that layout and κ, "
+             "not an upper one, which a narrower kernel moves down. The runaway guard names C "
+             "and the measured upper limit, and advises raising C when it is below half of that "
+             "limit (engine/src/stability.cpp, runaway_advice; tests/test_stability.cpp, "
+             "SmallCourant).")
+    fin = [r["end_energy_ratio"] for r in small if r["stable"]]
+    if fin:
+        lo, hi = min(fin), max(fin)
+        L.append(f"\nThe breathing itself is damped hard where the runs are stable: E(end)/E(0) "
+                 f"from {lo:.2g} to {hi:.2g} after about 1700 transits, "
+                 f"{100 * (1 - hi ** (1 / 1700)):.2f}–{100 * (1 - lo ** (1 / 1700)):.2f} % of the "
+                 "energy per transit on this coarse layout (5 rings).")
     L.append("\n## Reading the figures\n")
     L.append("- The 1D limits of method.md §7 hold on an infinite lattice. With the fixed ends of the shock "
              "bar and the vibrating bar, wide supports go unstable well below them: see the 1D column "
@@ -492,8 +568,9 @@ def main():
         gs = graded_and_strong(tmp)
         cr = crack(tmp)
         corner = corner_check(tmp, KAPPAS if not args.quick else [1.2, 2.4])
+        small = small_courant(tmp, args.quick)
         print(f"all: {time.time() - t0:.0f} s", flush=True)
-    write_md(map_rows, limits, long_rows, jit, gs, cr, corner, time.time() - t0)
+    write_md(map_rows, limits, long_rows, jit, gs, cr, corner, small, time.time() - t0)
     with open(os.path.join(OUT, "stability.md")) as f:
         print(f.read())
 

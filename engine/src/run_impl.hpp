@@ -275,8 +275,8 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
                      std::to_string(k + e) + " exceeds " + why +
                      "; largest at real particle " + std::to_string(i) + " at (" +
                      std::to_string(init.x[i]) + ", " + std::to_string(init.y[i]) +
-                     ") initially, with energy " + std::to_string(ei) +
-                     ". Lower time.courant (unstable above the limit of method.md §7)");
+                     ") initially, with energy " + std::to_string(ei) + ". " +
+                     runaway_advice(scene, scene.material.wave_speed() * dt / init.min_spacing));
   };
 
   // The scene may need an effect it left out: say so once, with the measured value.

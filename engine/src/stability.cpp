@@ -54,4 +54,31 @@ void check_courant(const Scene& scene, double courant) {
   throw SceneError(scene.file, 0, scene.time.dt > 0 ? "time.dt_s" : "time.courant", msg);
 }
 
+std::string runaway_advice(const Scene& scene, double courant) {
+  const double limit = stable_courant(scene.dim(), scene.kernel.support_ratio);
+  char msg[640];
+  if (limit == 0 || courant > limit * (1 + 1e-9))
+    std::snprintf(msg, sizeof msg,
+                  "The Courant number C = %.4g is above the measured stable limit %.4g for "
+                  "support_ratio %.4g in %dD (docs/stability/stability.md): lower time.courant",
+                  courant, limit, scene.kernel.support_ratio, scene.dim());
+  else if (courant < 0.5 * limit)
+    std::snprintf(msg, sizeof msg,
+                  "The Courant number C = %.4g is well below the measured stable limit %.4g for "
+                  "support_ratio %.4g in %dD: the Taylor step's damping shrinks with the time "
+                  "step, and some layouts and boundaries have a mode that then grows "
+                  "(docs/stability/stability.md, small Courant numbers); a smaller time step "
+                  "makes it worse. Raise time.courant towards the limit or lower "
+                  "kernel.support_ratio",
+                  courant, limit, scene.kernel.support_ratio, scene.dim());
+  else
+    std::snprintf(msg, sizeof msg,
+                  "The Courant number C = %.4g is below the measured stable limit %.4g for "
+                  "support_ratio %.4g in %dD, where the test scenes are stable: look at the "
+                  "layout and the boundaries near that particle (docs/stability/stability.md); "
+                  "a lower kernel.support_ratio, or a Courant number nearer the limit, may help",
+                  courant, limit, scene.kernel.support_ratio, scene.dim());
+  return msg;
+}
+
 }  // namespace tsph

@@ -752,6 +752,61 @@ inline DiskSample disk_sample(const HostState<2>& h, double t, const std::vector
   return d;
 }
 
+/// The particles sharing a cell edge with each particle in `mesh` (its first ring), sorted.
+inline std::vector<std::vector<int>> mesh_neighbours(const Mesh& mesh, std::size_t n) {
+  std::vector<std::vector<int>> nb(n);
+  for (const auto& c : mesh.cells)
+    for (int q = 0; q < mesh.dim + 1; ++q)
+      for (int r = 0; r < mesh.dim + 1; ++r)
+        if (q != r) nb[std::size_t(c[q])].push_back(c[r]);
+  for (auto& v : nb) {
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+  }
+  return nb;
+}
+
+/// Particle disorder as non-affine displacement (D²_min of Falk & Langer 1998): for each particle
+/// i, the best local affine map F_i of its initial neighbour vectors X_j − X_i onto the current
+/// ones x_j − x_i (least squares), and D²_i = mean over j of |x_j − x_i − F_i (X_j − X_i)|².
+/// Returns sqrt(mean over particles of D²_i) / Δx. Any rigid motion and any smooth deformation
+/// (to first order: the breathing of a disk, a uniform strain) gives 0; what is left is the
+/// particle-scale irregularity of the arrangement. `nb`: mesh_neighbours of the initial cells.
+inline double non_affine_disorder(const HostState<2>& h, const std::vector<double>& x0,
+                                  const std::vector<double>& y0,
+                                  const std::vector<std::vector<int>>& nb, double dx) {
+  double sum = 0;
+  std::size_t counted = 0;
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    if (nb[i].size() < 3) continue;
+    double A[2][2] = {{0, 0}, {0, 0}}, B[2][2] = {{0, 0}, {0, 0}};  // Σ D Dᵀ, Σ d Dᵀ
+    for (int j : nb[i]) {
+      const double D[2] = {x0[std::size_t(j)] - x0[i], y0[std::size_t(j)] - y0[i]};
+      const double d[2] = {h.x[0][std::size_t(j)] - h.x[0][i], h.x[1][std::size_t(j)] - h.x[1][i]};
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b) {
+          A[a][b] += D[a] * D[b];
+          B[a][b] += d[a] * D[b];
+        }
+    }
+    const double det = A[0][0] * A[1][1] - A[0][1] * A[1][0];
+    if (!(std::abs(det) > 0)) continue;
+    const double Ai[2][2] = {{A[1][1] / det, -A[0][1] / det}, {-A[1][0] / det, A[0][0] / det}};
+    double F[2][2];
+    for (int a = 0; a < 2; ++a)
+      for (int b = 0; b < 2; ++b) F[a][b] = B[a][0] * Ai[0][b] + B[a][1] * Ai[1][b];
+    double d2 = 0;
+    for (int j : nb[i]) {
+      const double D[2] = {x0[std::size_t(j)] - x0[i], y0[std::size_t(j)] - y0[i]};
+      const double d[2] = {h.x[0][std::size_t(j)] - h.x[0][i], h.x[1][std::size_t(j)] - h.x[1][i]};
+      for (int a = 0; a < 2; ++a) d2 += std::pow(d[a] - F[a][0] * D[0] - F[a][1] * D[1], 2);
+    }
+    sum += d2 / double(nb[i].size());
+    ++counted;
+  }
+  return counted > 0 ? std::sqrt(sum / double(counted)) / dx : 0.0;
+}
+
 /// A traction-free curved edge imposed from outside tsph::Solver, after each step: on the
 /// selected real particles σ ← σ_tt t⊗t (σ_nn = σ_nt = 0, σ_tt = t·σ·t kept), n the current
 /// radial direction about (cx, cy). The Solver's traction edges are axis-aligned only

@@ -1,6 +1,8 @@
 #pragma once
 // The stable Courant number of the scheme, and the check a run makes before it starts.
 // Host-only.
+#include <string>
+
 #include "tsph/scene.hpp"
 
 namespace tsph {
@@ -14,5 +16,13 @@ double stable_courant(int dim, double kappa);
 /// Throws SceneError (key time.courant or time.dt_s) when the scene's Courant number `courant`
 /// exceeds stable_courant(...) and the scene does not say allow_unstable = true.
 void check_courant(const Scene& scene, double courant);
+
+/// What the runaway guard advises, from where the run's Courant number `courant` lies against
+/// stable_courant(...): above it, lower it; below half of it, a small time step is the likelier
+/// cause (the damping the Taylor step brings is proportional to Δt, and on some layouts and
+/// boundaries a mode of the space discretisation grows once it is too weak: measured in
+/// docs/stability/stability.md, "Small Courant numbers"), so raise it or narrow the kernel; in
+/// between, neither is sure. Names C and the limit.
+std::string runaway_advice(const Scene& scene, double courant);
 
 }  // namespace tsph
