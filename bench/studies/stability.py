@@ -84,6 +84,14 @@ def read_csv(path):
     return {h: a[:, k] for k, h in enumerate(head)}
 
 
+def write_rows(name, rows):
+    """rows (dicts with the same keys) → OUT/name, a CSV with a header."""
+    with open(os.path.join(OUT, name), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+        w.writeheader()
+        w.writerows(rows)
+
+
 def energy_verdict(out, summ, rc, t_load):
     """(stable?, E_in, max energy after the load / E_in)."""
     if rc != 0 or summ is None or summ.get("status") != "ok":
@@ -128,10 +136,7 @@ def corner_check(tmp, kappas):
 
     with cf.ThreadPoolExecutor(2) as ex:
         rows = list(ex.map(one, kappas))
-    with open(os.path.join(OUT, "corner_check_2d.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        w.writeheader()
-        w.writerows(rows)
+    write_rows("corner_check_2d.csv", rows)
     return rows
 
 
@@ -153,9 +158,9 @@ def small_courant(tmp, quick):
                              "initial.velocity_x={ linear = [0.0, 10.0, 0.0] }",
                              "initial.velocity_y={ linear = [0.0, 0.0, 10.0] }",
                              "output.energy_every=20"], tmp)
-        # The scheme damps the breathing strongly (its energy falls to a few per cent), so
-        # a mode growing from that low level is found by the regrowth: the energy at the end
-        # over its smallest value during the run.
+        # The scheme damps the breathing strongly (its energy falls by orders of magnitude),
+        # so a mode growing from that low level is found by the regrowth: the energy at the
+        # end over its smallest value during the run.
         ok = rc == 0 and summ is not None and summ.get("status") == "ok"
         tot = read_csv(os.path.join(out, "energy.csv"))["total"]
         regrowth = float(tot[-1] / tot.min()) if ok and len(tot) else float("inf")
@@ -168,10 +173,7 @@ def small_courant(tmp, quick):
 
     with cf.ThreadPoolExecutor(2) as ex:
         rows = list(ex.map(one, grid))
-    with open(os.path.join(OUT, "small_courant_disk.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        w.writeheader()
-        w.writerows(rows)
+    write_rows("small_courant_disk.csv", rows)
     return rows
 
 
@@ -192,10 +194,7 @@ def stability_map(tmp, quick):
     jobs = [(c, k, C) for c in CASES for k in kappas for C in courants]
     with cf.ThreadPoolExecutor(2) as ex:
         rows = list(ex.map(lambda j: map_point(*j, tmp), jobs))
-    with open(os.path.join(OUT, "stability_map.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        w.writeheader()
-        w.writerows(rows)
+    write_rows("stability_map.csv", rows)
     # 2D limit per κ, bisected between the grid's last stable and first unstable C.
     limits = []
 
@@ -212,10 +211,7 @@ def stability_map(tmp, quick):
 
     with cf.ThreadPoolExecutor(2) as ex:
         limits = list(ex.map(limit_for, kappas))
-    with open(os.path.join(OUT, "courant_limit_2d.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(limits[0].keys()))
-        w.writeheader()
-        w.writerows(limits)
+    write_rows("courant_limit_2d.csv", limits)
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
     for ax, case, title in zip(axes, CASES, ["shock bar (1D)", "plane wave, plane strain (2D)"]):
@@ -278,10 +274,7 @@ def long_runs(tmp, quick):
     fig.tight_layout()
     fig.savefig(os.path.join(OUT, "long_run_energy.png"), dpi=120)
     plt.close(fig)
-    with open(os.path.join(OUT, "long_run_energy.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        w.writeheader()
-        w.writerows(rows)
+    write_rows("long_run_energy.csv", rows)
     return rows
 
 
@@ -308,10 +301,7 @@ def jitter_seeds(tmp, quick):
 
     with cf.ThreadPoolExecutor(2) as ex:
         rows = list(ex.map(one, jobs))
-    with open(os.path.join(OUT, "jitter_seeds.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        w.writeheader()
-        w.writerows(rows)
+    write_rows("jitter_seeds.csv", rows)
     return rows
 
 
