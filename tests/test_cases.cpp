@@ -272,8 +272,9 @@ TEST(Cases, RunawayAdviceFollowsTheCourantNumber) {
       << near;
   EXPECT_EQ(near.find("Raise time.courant"), std::string::npos) << near;
   const auto wide = tsph::load_scene(case_path("shock_bar"), {"kernel.support_ratio=3.6"});
-  EXPECT_NE(tsph::runaway_advice(wide, 0.3).find("above the measured stable limit 0"),
+  EXPECT_NE(tsph::runaway_advice(wide, 0.3).find("No Courant number was measured stable"),
             std::string::npos);
+  EXPECT_NE(tsph::runaway_advice(wide, 0.3).find("lower kernel.support_ratio"), std::string::npos);
 }
 
 TEST(Cases, VibratingBarCompact) {

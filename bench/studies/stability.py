@@ -506,7 +506,7 @@ def write_md(map_rows, limits, long_rows, jit, gs, cr, corner, small, wall):
             L.append(f"| {e} | {k} | " + " | ".join(cells) + " |")
     L.append("\nThe Taylor step's own damping is proportional to Δt (its second-order term), so a "
              "mode the space discretisation leaves undamped, here in the interior of the ring "
-             "layout, can grow once Δt is small enough: a lower bound on C for that layout and κ, "
+             "layout, can grow once Δt is small enough (the likely reason; what the runs show is the dependence on C and κ): a lower bound on C for that layout and κ, "
              "not an upper one, which a narrower kernel moves down. The runaway guard names C "
              "and the measured upper limit, and advises raising C when it is below half of that "
              "limit (engine/src/stability.cpp, runaway_advice; tests/test_stability.cpp, "

@@ -57,7 +57,12 @@ void check_courant(const Scene& scene, double courant) {
 std::string runaway_advice(const Scene& scene, double courant) {
   const double limit = stable_courant(scene.dim(), scene.kernel.support_ratio);
   char msg[640];
-  if (limit == 0 || courant > limit * (1 + 1e-9))
+  if (limit == 0)
+    std::snprintf(msg, sizeof msg,
+                  "No Courant number was measured stable for support_ratio %.4g in %dD "
+                  "(docs/stability/stability.md): lower kernel.support_ratio",
+                  scene.kernel.support_ratio, scene.dim());
+  else if (courant > limit * (1 + 1e-9))
     std::snprintf(msg, sizeof msg,
                   "The Courant number C = %.4g is above the measured stable limit %.4g for "
                   "support_ratio %.4g in %dD (docs/stability/stability.md): lower time.courant",

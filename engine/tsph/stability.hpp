@@ -18,7 +18,7 @@ double stable_courant(int dim, double kappa);
 void check_courant(const Scene& scene, double courant);
 
 /// What the runaway guard advises, from where the run's Courant number `courant` lies against
-/// stable_courant(...): above it, lower it; below half of it, a small time step is the likelier
+/// stable_courant(...): no stable C at this κ, lower κ; above it, lower C; below half of it, a small time step is the likelier
 /// cause (the damping the Taylor step brings is proportional to Δt, and on some layouts and
 /// boundaries a mode of the space discretisation grows once it is too weak: measured in
 /// docs/stability/stability.md, "Small Courant numbers"), so raise it or narrow the kernel; in
