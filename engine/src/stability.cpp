@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <string>
 
 namespace tsph {
 
@@ -56,34 +57,30 @@ void check_courant(const Scene& scene, double courant) {
 
 std::string runaway_advice(const Scene& scene, double courant) {
   const double limit = stable_courant(scene.dim(), scene.kernel.support_ratio);
-  char msg[640];
-  if (limit == 0)
+  char where[160], c[48];
+  std::snprintf(where, sizeof where, " the measured stable limit %.4g for support_ratio %.4g in %dD",
+                limit, scene.kernel.support_ratio, scene.dim());
+  std::snprintf(c, sizeof c, "The Courant number C = %.4g is", courant);
+  if (limit == 0) {
+    char msg[160];
     std::snprintf(msg, sizeof msg,
                   "No Courant number was measured stable for support_ratio %.4g in %dD "
                   "(docs/stability/stability.md): lower kernel.support_ratio",
                   scene.kernel.support_ratio, scene.dim());
-  else if (courant > limit * (1 + 1e-9))
-    std::snprintf(msg, sizeof msg,
-                  "The Courant number C = %.4g is above the measured stable limit %.4g for "
-                  "support_ratio %.4g in %dD (docs/stability/stability.md): lower time.courant",
-                  courant, limit, scene.kernel.support_ratio, scene.dim());
-  else if (courant < 0.5 * limit)
-    std::snprintf(msg, sizeof msg,
-                  "The Courant number C = %.4g is well below the measured stable limit %.4g for "
-                  "support_ratio %.4g in %dD: the Taylor step's damping shrinks with the time "
-                  "step, and some layouts and boundaries have a mode that then grows "
-                  "(docs/stability/stability.md, small Courant numbers); a smaller time step "
-                  "makes it worse. Raise time.courant towards the limit or lower "
-                  "kernel.support_ratio",
-                  courant, limit, scene.kernel.support_ratio, scene.dim());
-  else
-    std::snprintf(msg, sizeof msg,
-                  "The Courant number C = %.4g is below the measured stable limit %.4g for "
-                  "support_ratio %.4g in %dD, where the test scenes are stable: look at the "
-                  "layout and the boundaries near that particle (docs/stability/stability.md); "
-                  "a lower kernel.support_ratio, or a Courant number nearer the limit, may help",
-                  courant, limit, scene.kernel.support_ratio, scene.dim());
-  return msg;
+    return msg;
+  }
+  if (courant > limit * (1 + 1e-9))
+    return std::string(c) + " above" + where + " (docs/stability/stability.md): lower time.courant";
+  if (courant < 0.5 * limit)
+    return std::string(c) + " well below" + where +
+           ": the Taylor step's damping shrinks with the time step, and some layouts and "
+           "boundaries have a mode that then grows (docs/stability/stability.md, small Courant "
+           "numbers); a smaller time step makes it worse. Raise time.courant towards the limit "
+           "or lower kernel.support_ratio";
+  return std::string(c) + " below" + where +
+         ", where the test scenes are stable: look at the layout and the boundaries near that "
+         "particle (docs/stability/stability.md); a lower kernel.support_ratio, or a Courant "
+         "number nearer the limit, may help";
 }
 
 }  // namespace tsph

@@ -9,6 +9,7 @@
 #include <map>
 #include <numeric>
 #include <random>
+#include <set>
 #include <stdexcept>
 #include <utility>
 
@@ -107,9 +108,8 @@ Mesh delaunay_mesh(const std::vector<double>& x, const std::vector<double>& y,
   std::vector<std::pair<Delaunay::Vertex_handle, Delaunay::Vertex_handle>> to_flip;
   // Both: the faces of a cocircular quad get weight ½ and the quad's other two triangles are
   // added (½ each). A face is used by one such quad at most (the first met).
-  std::map<Delaunay::Face_handle, int> half_face;
-  std::vector<std::array<Point, 4>> quads;  // (a, b, c, d): diagonal ab, other corners c, d
-  std::vector<std::array<int, 4>> quad_ids;
+  std::set<Delaunay::Face_handle> half_face;
+  std::vector<std::array<Delaunay::Vertex_handle, 4>> quads;  // diagonal ab, other corners c, d
   const bool both = opts.cocircular == Cocircular::Both;
   for (auto e = dt.finite_edges_begin(); e != dt.finite_edges_end(); ++e) {
     auto f = e->first;
@@ -123,9 +123,8 @@ Mesh delaunay_mesh(const std::vector<double>& x, const std::vector<double>& y,
     if (!segments_cross(pa, pb, pc, pd)) continue;  // a strictly convex quad: the flip is valid
     if (both) {
       if (half_face.count(f) || half_face.count(g)) continue;
-      half_face[f] = half_face[g] = 1;
-      quads.push_back({pa, pb, pc, pd});
-      quad_ids.push_back({va->info(), vb->info(), vc->info(), vd->info()});
+      half_face.insert({f, g});
+      quads.push_back({va, vb, vc, vd});
       continue;
     }
     const double x0 = std::min({pa.x(), pb.x(), pc.x(), pd.x()});
@@ -173,19 +172,17 @@ Mesh delaunay_mesh(const std::vector<double>& x, const std::vector<double>& y,
     if (both) m.weight.push_back(half_face.count(f) ? 0.5 : 1.0);
   }
   // The other diagonal's two triangles (c, d, a) and (c, d, b) of each quad, counter-clockwise.
-  for (std::size_t q = 0; q < quads.size(); ++q)
+  for (const auto& q : quads)
     for (int side = 0; side < 2; ++side) {
-      Point p[3] = {quads[q][2], quads[q][3], quads[q][side]};
-      std::array<int, 3> c{quad_ids[q][2], quad_ids[q][3], quad_ids[q][side]};
-      if (CGAL::orientation(p[0], p[1], p[2]) == CGAL::CLOCKWISE) {
-        std::swap(p[0], p[1]);
-        std::swap(c[0], c[1]);
-      }
+      Delaunay::Vertex_handle v[3] = {q[2], q[3], q[side]};
+      if (CGAL::orientation(v[0]->point(), v[1]->point(), v[2]->point()) == CGAL::CLOCKWISE)
+        std::swap(v[0], v[1]);
+      const Point p[3] = {v[0]->point(), v[1]->point(), v[2]->point()};
       if (!kept(p)) {
         ++m.dropped;
         continue;
       }
-      m.cells.push_back(c);
+      m.cells.push_back({v[0]->info(), v[1]->info(), v[2]->info()});
       m.weight.push_back(0.5);
     }
   sort_cells(m);
@@ -196,19 +193,15 @@ void sort_cells(Mesh& m) {
   // rotate so the smallest index comes first (keeps the orientation), then sort
   if (m.dim == 2)
     for (auto& c : m.cells) std::rotate(c.begin(), std::min_element(c.begin(), c.end()), c.end());
-  if (m.weight.empty()) {
-    std::sort(m.cells.begin(), m.cells.end());
-    return;
-  }
   std::vector<std::size_t> order(m.cells.size());
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(),
             [&](std::size_t a, std::size_t b) { return m.cells[a] < m.cells[b]; });
   std::vector<std::array<int, 3>> cells(order.size());
-  std::vector<double> weight(order.size());
+  std::vector<double> weight(m.weight.empty() ? 0 : order.size());
   for (std::size_t k = 0; k < order.size(); ++k) {
     cells[k] = m.cells[order[k]];
-    weight[k] = m.weight[order[k]];
+    if (!weight.empty()) weight[k] = m.weight[order[k]];
   }
   m.cells = std::move(cells);
   m.weight = std::move(weight);

@@ -777,12 +777,19 @@ inline double non_affine_disorder(const HostState<2>& h, const std::vector<doubl
                                   const std::vector<std::vector<int>>& nb, double dx) {
   double sum = 0;
   std::size_t counted = 0;
+  // The initial (D) and current (d) vector from particle i to particle j.
+  const auto vectors = [&](std::size_t i, std::size_t j, double (&D)[2], double (&d)[2]) {
+    D[0] = x0[j] - x0[i];
+    D[1] = y0[j] - y0[i];
+    d[0] = h.x[0][j] - h.x[0][i];
+    d[1] = h.x[1][j] - h.x[1][i];
+  };
   for (std::size_t i = 0; i < h.size(); ++i) {
     if (nb[i].size() < 3) continue;
     double A[2][2] = {{0, 0}, {0, 0}}, B[2][2] = {{0, 0}, {0, 0}};  // Σ D Dᵀ, Σ d Dᵀ
     for (int j : nb[i]) {
-      const double D[2] = {x0[std::size_t(j)] - x0[i], y0[std::size_t(j)] - y0[i]};
-      const double d[2] = {h.x[0][std::size_t(j)] - h.x[0][i], h.x[1][std::size_t(j)] - h.x[1][i]};
+      double D[2], d[2];
+      vectors(i, std::size_t(j), D, d);
       for (int a = 0; a < 2; ++a)
         for (int b = 0; b < 2; ++b) {
           A[a][b] += D[a] * D[b];
@@ -797,8 +804,8 @@ inline double non_affine_disorder(const HostState<2>& h, const std::vector<doubl
       for (int b = 0; b < 2; ++b) F[a][b] = B[a][0] * Ai[0][b] + B[a][1] * Ai[1][b];
     double d2 = 0;
     for (int j : nb[i]) {
-      const double D[2] = {x0[std::size_t(j)] - x0[i], y0[std::size_t(j)] - y0[i]};
-      const double d[2] = {h.x[0][std::size_t(j)] - h.x[0][i], h.x[1][std::size_t(j)] - h.x[1][i]};
+      double D[2], d[2];
+      vectors(i, std::size_t(j), D, d);
       for (int a = 0; a < 2; ++a) d2 += std::pow(d[a] - F[a][0] * D[0] - F[a][1] * D[1], 2);
     }
     sum += d2 / double(nb[i].size());

@@ -159,7 +159,7 @@ class Solver {
     for (std::size_t i = 0; i < hc.extent(0); ++i)
       for (int k = 0; k < 3; ++k) cells[3 * i + k] = hc(i, k);
     c.integers["virtual.cells"] = cells;
-    if (!cell_weight_host_.empty()) c.reals["virtual.weight"] = cell_weight_host_;
+    if (cell_weight_.extent(0) > 0) c.reals["virtual.weight"] = column(cell_weight_);
     c.integers["solver.step"] = {step_};
     c.integers["solver.retriangulations"] = {retriangulations_};
     c.reals["solver.time"] = {t_};
@@ -483,7 +483,6 @@ class Solver {
     for (std::size_t c = 0; c < nc; ++c)
       for (int k = 0; k < 3; ++k) hc(c, k) = mesh.cells[c][k];
     Kokkos::deep_copy(cells_, hc);
-    cell_weight_host_ = mesh.weight;
     cell_weight_ = Field("tsph::virtual::weight", mesh.weight.empty() ? 0 : nc);
     if (!mesh.weight.empty()) {
       auto hw = Kokkos::create_mirror_view(cell_weight_);
@@ -977,8 +976,7 @@ class Solver {
   Kokkos::Array<Field, Dim> disp_;
   Kokkos::View<int* [3], Mem> cells_;
   Kokkos::View<int* [3], Mem> facets_;  // boundary_facets() of the cells
-  Field cell_weight_;                     // Mesh::weight (empty: all 1)
-  std::vector<double> cell_weight_host_;  // the same, for checkpoints
+  Field cell_weight_;  // Mesh::weight (empty: all 1)
   Kokkos::View<int*, Mem> incident_offsets_, incident_;
   Kokkos::View<int*, Mem> real_face_, real_crack_, virtual_face_, virtual_crack_;
   PairWeights<Dim, Scalar, Mem> to_virtual_, to_real_;
