@@ -10,11 +10,13 @@
 //     K times the scene's end time.
 //   tsph_tensile_study disk SOURCE_DIR OUT.csv [--every N] [--set key=value ...]
 //                      [--zero-edge | --radial-edge [--constrained] | --no-free-edge]
+//                      [--no-jaumann]
 //     cases/stability/spinning_disk.toml with the two-set engine, as the scene is written (its
 //     traction-free "outward" edge), or with the scene's boundary groups replaced: --zero-edge
 //     σ = 0 on the outer ring by boundary groups (baseline::add_zero_stress_edge); --radial-edge
 //     the outer ring made traction-free by baseline::RadialFreeEdge after every step
-//     (--constrained: with the §5.4 σ_tt correction); --no-free-edge: no group at all. Rows of
+//     (--constrained: with the §5.4 σ_tt correction); --no-free-edge: no group at all;
+//     --no-jaumann: moving particles without the Jaumann rate (whatever the scene's effects). Rows of
 //     DiskSample plus the
 //     relative drifts of angular momentum and total energy; a second file OUT_profile.csv with the
 //     time-mean polar stresses against the steady solution, over the samples from 5 % of the run
@@ -95,6 +97,11 @@ double worst_radius(const HostState<2>& h, double cx, double cy) {
   return r;
 }
 
+// GCC 12 reports a -Wfree-nonheap-object false positive on a std::vector<double> destroyed at the
+// end of this function once it is a template (the vectors are plain heap vectors).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wfree-nonheap-object"
+template <bool Jaumann>
 int disk(const std::string& src, const std::string& path, int every,
          const std::vector<std::string>& ov, bool free_edge, bool constrained, bool zero_edge,
          bool no_edge) {
@@ -113,7 +120,7 @@ int disk(const std::string& src, const std::string& path, int every,
   const double omega = scene.initial[int(Component::VelocityY)].vector[0];
   const CentrifugalDisk exact{R, omega, scene.material.density, scene.material.poisson_ratio,
                               scene.material.model == MaterialModel::PlaneStrain};
-  Solver<2, double, EffectSet<true, true>, Kokkos::DefaultExecutionSpace> solver(scene, init, dt);
+  Solver<2, double, EffectSet<true, Jaumann>, Kokkos::DefaultExecutionSpace> solver(scene, init, dt);
   const std::vector<int> edge_particles = disk_edge(scene, init);
   RadialFreeEdge<Kokkos::DefaultExecutionSpace> edge(edge_particles, cx, cy);
   if (constrained) {
@@ -221,6 +228,7 @@ int disk(const std::string& src, const std::string& path, int every,
       quarter_res, last_res, last_cm, quarter_sh, last_sh, quarter_na, last_na, worst_na);
   return failure.empty() ? 0 : 3;
 }
+#pragma GCC diagnostic pop
 
 }  // namespace
 
@@ -234,9 +242,13 @@ int main(int argc, char** argv) {
   double scale = 1;
   int every = 50;
   std::vector<std::string> ov;
-  bool free_edge = false, constrained = false, zero_edge = false, no_edge = false;
+  bool free_edge = false, constrained = false, zero_edge = false, no_edge = false, jaumann = true;
   for (int i = 4; i < argc; ++i) {
     const std::string a = argv[i];
+    if (a == "--no-jaumann") {
+      jaumann = false;
+      continue;
+    }
     if (a == "--zero-edge" || a == "--radial-edge" || a == "--no-free-edge" ||
         a == "--constrained") {
       zero_edge = zero_edge || a == "--zero-edge";
@@ -255,7 +267,9 @@ int main(int argc, char** argv) {
       ov.push_back(argv[i]);
   }
   try {
-    if (mode == "disk") return disk(src, path, every, ov, free_edge, constrained, zero_edge, no_edge);
+    if (mode == "disk")
+      return (jaumann ? disk<true> : disk<false>)(src, path, every, ov, free_edge, constrained,
+                                                   zero_edge, no_edge);
     std::ofstream out(path);
     out.precision(10);
     out << "case,sign,scheme,t,min_distance,stress_noise,kinetic,kinetic_ratio\n";

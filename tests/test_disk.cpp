@@ -337,6 +337,37 @@ TEST(SpinningDisk, OneRevolutionConservesAndStaysBounded) {
   EXPECT_LT(std::abs(run.samples.back().expansion), 1e-4);
 }
 
+// The disorder that grows (DISABLED_OneRevolution below) is a discretisation error: over the same
+// time (1/16 revolution, the scene's C = 0.8) the non-affine displacement in metres falls under
+// refinement faster than Δx, and it grows about linearly in time, not exponentially. Measured:
+// rings 4: 7.25e-6 m, rings 8: 1.38e-6 m (order 2.39); the last sample over the one at a quarter
+// of the run: 4.51 and 4.22 (4 is linear). Rings 5 / 10 / 20
+// and the Courant and Mach dependence: `./tsph study disk-drift`, docs/stability/disk_drift.md.
+TEST(SpinningDisk, NonAffineDriftShrinksUnderRefinement) {
+  double drift_m[2], growth[2];
+  for (int k = 0; k < 2; ++k) {
+    const int rings = 4 << k;
+    const std::vector<std::string> ov{"particles.rings=" + std::to_string(rings),
+                                      "time.end_s=0.039269908169872414"};  // 1/16 revolution
+    const Scene scene = load_scene(DISK, ov);
+    const InitialState init = build_initial_state(scene);
+    const long steps = long(std::lround(scene.time.end / scene_dt(scene, init.min_spacing)));
+    const DiskRun run = spin(ov, Edge::Scene, steps, int(steps / 16));
+    ASSERT_TRUE(run.failure.empty()) << run.failure;
+    const std::size_t n = run.non_affine.size();
+    drift_m[k] = run.non_affine.back() * scene.min_spacing();
+    growth[k] = run.non_affine.back() / run.non_affine[(n - 1) / 4];
+  }
+  std::cout << "[ measured ] non-affine drift at 1/16 revolution: rings 4 " << drift_m[0]
+            << " m, rings 8 " << drift_m[1] << " m (order " << std::log2(drift_m[0] / drift_m[1])
+            << "); last / quarter-run sample " << growth[0] << ", " << growth[1] << "\n";
+  EXPECT_GT(drift_m[0] / drift_m[1], 3.0);  // order > 1.58 in metres: falls faster than Δx
+  for (double g : growth) {
+    EXPECT_GT(g, 3.0);  // it does grow (the "no growth" criterion is not met) ...
+    EXPECT_LT(g, 6.0);  // ... about linearly in time, not exponentially
+  }
+}
+
 // The full specification over one revolution. DISABLED: the particle-disorder criterion
 // is not met. Measured (rings 10, as above): `disorder` (rms distance from the best rigid
 // rotation about the centre) grows from 5.1e-4 Δx at a quarter revolution to 2.8e-3 Δx at the
