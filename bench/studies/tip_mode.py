@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Crack-tip mode study (method.md §9, issue 6): `bench/studies/tip_mode.py` (env TSPH_BUILD,
-output docs/stability/tip_mode.{csv,png}; four 10 t_c runs, about 2 min on 2 cores).
+output docs/stability/tip_mode.{csv,png}, tip_mode_refinement.csv; five 10 t_c runs and six
+under refinement, about 3 min on 2 cores).
 
 Runs the Mode-I half model to 10 t_c (cases/stability/crack_half_10tc.toml) untreated and with
 the tip filters named in RUNS, and from their own output:
@@ -9,7 +10,9 @@ the tip filters named in RUNS, and from their own output:
 - the change of K (stress fit) and K_J against the untreated run on [1.5, 3] t_c and their errors
   against 2 × Freund (summary.json) → printed table;
 - the high-pass σ_yy − ½(left + right neighbour) near the tip at 10 t_c (the last snapshot):
-  where the mode lives → tip_mode.png (right).
+  where the mode lives → tip_mode.png (right);
+- the mode under refinement (REFINE: 0.05, 0.025, 0.0125 m; untreated and filtered) →
+  tip_mode_refinement.csv and a second printed table.
 Needs /usr/bin/python3 with numpy, matplotlib and VTK (python3-vtk9).
 """
 import csv
@@ -40,6 +43,10 @@ RUNS = {
     "velocity+stress filter R=3Δx": ["tip_filter.radius_spacings=3", 'tip_filter.fields="both"'],
     "both diagonals, no filter": ['virtual.cocircular="both"'],
 }
+# Refinement: the scene at 0.05, 0.025 and 0.0125 m, untreated and with the R = 3Δx velocity
+# filter (the filter's radius is in spacings, the mode's fit windows too) → tip_mode_refinement.csv.
+REFINE = {0.05: "[201, 41]", 0.025: "[401, 81]", 0.0125: "[801, 161]"}
+REFINE_RUNS = {"untreated": [], "velocity filter R=3Δx": ["tip_filter.radius_spacings=3"]}
 
 
 def read_vtp(path):
@@ -67,6 +74,49 @@ def highpass_map(snapshot):
             if (i, j) in field and (i - 1, j) in field and (i + 1, j) in field:
                 grid[j, k] = (field[(i, j)] - 0.5 * (field[(i - 1, j)] + field[(i + 1, j)])) / 1e6
     return grid
+
+
+def refinement(tmp):
+    """The mode under refinement (no snapshots): one row per spacing and treatment."""
+    rows = []
+    for dx, count in REFINE.items():
+        for name, sets in REFINE_RUNS.items():
+            out = os.path.join(tmp, f"refine_{dx}_{len(rows)}")
+            cmd = [ENGINE, "run", SCENE, "--out", out, "--set", f"particles.count={count}",
+                   "--set", "output.snapshot_every=0"]
+            for x in sets:
+                cmd += ["--set", x]
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                           env=dict(os.environ, OMP_PROC_BIND="false"))
+            with open(os.path.join(out, "sif.csv")) as f:
+                data = list(csv.DictReader(f))
+            s = {k: np.array([float(r[k]) for r in data]) for k in data[0]}
+            e = json.load(open(os.path.join(out, "summary.json")))["errors"]
+
+            def at(key, t):
+                return s[key][np.argmin(np.abs(s["t_over_tc"] - t))]
+
+            rows.append(dict(spacing_m=dx, run=name, alt_stress_3tc=at("tip_alt_stress", 3),
+                             alt_stress_10tc=at("tip_alt_stress", 10),
+                             alt_opening_3tc=at("tip_alt_opening", 3),
+                             alt_opening_10tc=at("tip_alt_opening", 10),
+                             near_tip_stress_10tc=at("near_tip_stress_normalised", 10),
+                             amplitude_over_sigma0_10tc=at("tip_alt_stress", 10)
+                             * at("near_tip_stress_normalised", 10),
+                             error_K_percent=e["K_normalised"],
+                             error_K_J_percent=e["K_J_normalised"]))
+    with open(os.path.join(OUT, "tip_mode_refinement.csv"), "w", newline="") as f:
+        wr = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+        wr.writeheader()
+        wr.writerows(rows)
+    print("\n| spacing | run | alt σ_yy 3 / 10 t_c | alt opening 3 / 10 t_c | σ_near/σ0 at 10 t_c | "
+          "amplitude / σ0 at 10 t_c | error vs 2×Freund K / K_J |")
+    print("|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['spacing_m']} m | {r['run']} | {r['alt_stress_3tc']:.4f} / "
+              f"{r['alt_stress_10tc']:.4f} | {r['alt_opening_3tc']:.3f} / {r['alt_opening_10tc']:.3f} | "
+              f"{r['near_tip_stress_10tc']:.2f} | {r['amplitude_over_sigma0_10tc']:.3f} | "
+              f"{r['error_K_percent']:.3f} % / {r['error_K_J_percent']:.3f} % |")
 
 
 def main():
@@ -136,6 +186,7 @@ def main():
     fig.tight_layout()
     fig.savefig(os.path.join(OUT, "tip_mode.png"), dpi=110)
     print("wrote", os.path.join(OUT, "tip_mode.csv"), os.path.join(OUT, "tip_mode.png"))
+    refinement(tmp)
 
 
 if __name__ == "__main__":
