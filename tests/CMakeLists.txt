@@ -48,6 +48,7 @@ add_test(NAME unit_reference COMMAND unit_reference)
 # BEGIN solver (owner: solver)
 tsph_kokkos_test(unit_solver test_solver.cpp)
 target_link_libraries(unit_solver PRIVATE tsph_reference)
+target_compile_definitions(unit_solver PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # END solver
 
 # BEGIN solver-tests (owner: solver tests)

@@ -284,6 +284,72 @@ Scene lattice_both(Scene s) {
 TEST(ReferenceVsParallel, Plate2DLatticeBothDiagonals) { compare_with_reference<2, E<false, false>>(lattice_both(plate_scene(tsph::FiChoice::LinearExact))); }
 TEST(ReferenceVsParallel, Plate2DLatticeBothDiagonalsMovingJaumann) { compare_with_reference<2, E<true, true>>(lattice_both(plate_scene(tsph::FiChoice::LinearExact))); }
 
+/// [tip_faces] (scene.hpp): a small half-model crack, the cells behind the tip leave the tip's
+/// σ_yy and σ_xy out of their vertex average. The reference implements the rule on its own
+/// (reference_solver.cpp); with the rule removed from it, both comparisons fail (checked: at the
+/// velocities of the particles by the tip).
+Scene crack_tip_faces() {
+  return tsph::load_scene(std::string(TSPH_SOURCE_DIR) + "/tests/scenes/crack_tip_faces.toml");
+}
+TEST(ReferenceVsParallel, CrackTipFacesFixed) { compare_with_reference<2, E<false, false>>(crack_tip_faces()); }
+TEST(ReferenceVsParallel, CrackTipFacesMovingJaumann) { compare_with_reference<2, E<true, true>>(crack_tip_faces()); }
+
+// The plan: exactly the cells that have the tip particle as a vertex and their centroid behind
+// it (x < a), whatever the particle order; none without the table; and the rule changes the run.
+TEST(TipFaces, PlansTheCellsBehindTheTip) {
+  Scene scene = crack_tip_faces();
+  for (auto order : {tsph::ParticleOrder::Layout, tsph::ParticleOrder::Morton}) {
+    scene.particles.order = order;
+    const auto init = tsph::build_initial_state(scene);
+    tsph::Solver<2, double, E<false, false>, Kokkos::Serial> solver(scene, init, scene.time.dt);
+    int tip = -1;
+    for (std::size_t i = 0; i < init.size(); ++i)
+      if (std::abs(init.x[i] - 0.5) < 1e-9 && std::abs(init.y[i]) < 1e-9) tip = int(i);
+    ASSERT_GE(tip, 0);
+    std::vector<int> expected;
+    for (std::size_t c = 0; c < init.mesh.cells.size(); ++c) {
+      const auto& v = init.mesh.cells[c];
+      const double cx = (init.x[v[0]] + init.x[v[1]] + init.x[v[2]]) / 3;
+      if ((v[0] == tip || v[1] == tip || v[2] == tip) && cx < 0.5) expected.push_back(int(c));
+    }
+    EXPECT_FALSE(expected.empty());
+    EXPECT_EQ(solver.tip_face_cells(), expected);
+  }
+  Scene plain = crack_tip_faces();
+  plain.tip_faces = {};
+  const auto init = tsph::build_initial_state(plain);
+  tsph::Solver<2, double, E<false, false>, Kokkos::Serial> a(plain, init, plain.time.dt);
+  tsph::Solver<2, double, E<false, false>, Kokkos::Serial> b(crack_tip_faces(), init, plain.time.dt);
+  EXPECT_TRUE(a.tip_face_cells().empty());
+  for (int n = 0; n < 30; ++n) {
+    a.step();
+    b.step();
+  }
+  const auto fa = engine_fields(a), fb = engine_fields(b);
+  EXPECT_NE(fa[5], fb[5]) << "σ_yy: the rule must change the run";
+}
+
+// A tip that is not a real particle: the layout check (build_initial_state, a SceneError for the
+// key) and, for a scene built in code past it, the solver.
+TEST(TipFaces, ATipWithoutAParticleIsRefused) {
+  Scene scene = crack_tip_faces();
+  const auto init = tsph::build_initial_state(scene);
+  scene.tip_faces.tips = {{0.525, 0.025}};  // a lattice cell's centre: 0.035 m from any particle
+  try {
+    tsph::build_initial_state(scene);
+    ADD_FAILURE() << "no SceneError";
+  } catch (const tsph::SceneError& e) {
+    EXPECT_EQ(e.key, "tip_faces.tip_m") << e.what();
+  }
+  using S = tsph::Solver<2, double, E<false, false>, Kokkos::Serial>;
+  try {
+    S solver(scene, init, scene.time.dt);
+    ADD_FAILURE() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("tip_faces.tip_m"), std::string::npos) << e.what();
+  }
+}
+
 // ---- loop strategies and particle orders (pair_sources.hpp, bench_step's knobs) --------------
 
 /// Runs `steps` steps with a strategy on an execution space; the real fields as doubles.

@@ -128,7 +128,7 @@ TEST(TipMode, MetricRecoversAnAddedAlternation) {
 
 /// The half model to 10 t_c with the scene's overrides, sampled every step (as a run does).
 struct CrackRun {
-  std::vector<double> tc, k, k_j, alt_stress, alt_opening;
+  std::vector<double> tc, k, k_j, alt_stress, alt_opening, alt_stress_kj;
   double at(const std::vector<double>& f, double t) const {
     std::size_t best = 0;
     for (std::size_t i = 0; i < tc.size(); ++i)
@@ -161,6 +161,7 @@ CrackRun run_crack(const std::vector<std::string>& overrides) {
     r.k_j.push_back(x.k_j_normalised);
     r.alt_stress.push_back(x.tip_alt_stress);
     r.alt_opening.push_back(x.tip_alt_opening);
+    r.alt_stress_kj.push_back(x.tip_alt_stress_kj);
   }
   return r;
 }
@@ -214,9 +215,78 @@ TEST(TipMode, VelocityFilterTenCrackTimes) {
   EXPECT_LE(freund_error(filt, &CrackRun::k_j), freund_error(base, &CrackRun::k_j));
 }
 
+const std::vector<std::string> TIP_FACES = {"tip_faces.ahead=[1.0, 0.0]"};  // tip from [sif]
+
+TEST(TipMode, TipFacesStopTheModeGrowing) {
+  // [tip_faces]: the cells behind the tip take its σ_yy, σ_xy as the faces' (zero) in step 1.
+  // Measured: alternating σ_yy 0.0562 at 3 t_c, 0.0560 at 10 t_c (untreated 0.0922 → 0.1181),
+  // at most 0.0579 after 3 t_c: it no longer grows. Part of that is the near-tip fit's singular
+  // term, which the rule makes 23-27 % larger than K_J gives (untreated: 1.13 → 0.92 of it);
+  // over K_J's singular stress (tip_alt_stress_kj) the mode is 0.0716 → 0.0686 against the
+  // untreated 0.1043 → 0.1084: a third lower, and flat in both. K_J is closer to 2 × Freund
+  // (0.215 → 0.114 %); the stress-fit K moves by 2.33 % on [1.5, 3] t_c (1.553 → 1.652 % from
+  // Freund), more than the issue's 1 % at this spacing (0.79 % at 0.025 m, 0.57 % at 0.0125 m:
+  // `./tsph study tip_mode`, docs/stability/tip_mode.md).
+  const CrackRun base = run_crack({}), faces = run_crack(TIP_FACES);
+  double late_max = 0;
+  for (std::size_t i = 0; i < faces.tc.size(); ++i)
+    if (faces.tc[i] >= 3) late_max = std::max(late_max, faces.alt_stress[i]);
+  const double dk = max_change(faces, base, &CrackRun::k);
+  std::printf(
+      "tip faces: alt stress at 3 / 10 t_c %.4f / %.4f (max after 3 t_c %.4f; untreated %.4f / "
+      "%.4f); over K_J %.4f / %.4f (untreated %.4f / %.4f); K change %.2f %%; Freund error K "
+      "%.3f %%, K_J %.3f %% (untreated %.3f %%)\n",
+      faces.at(faces.alt_stress, 3), faces.at(faces.alt_stress, 10), late_max,
+      base.at(base.alt_stress, 3), base.at(base.alt_stress, 10),
+      faces.at(faces.alt_stress_kj, 3), faces.at(faces.alt_stress_kj, 10),
+      base.at(base.alt_stress_kj, 3), base.at(base.alt_stress_kj, 10), 100 * dk,
+      freund_error(faces, &CrackRun::k), freund_error(faces, &CrackRun::k_j),
+      freund_error(base, &CrackRun::k_j));
+  EXPECT_LT(faces.at(faces.alt_stress, 10), 0.6 * base.at(base.alt_stress, 10));
+  EXPECT_LT(late_max, 1.05 * faces.at(faces.alt_stress, 3)) << "the mode grows after 3 t_c";
+  EXPECT_LT(faces.at(faces.alt_stress_kj, 10), 0.75 * base.at(base.alt_stress_kj, 10));
+  EXPECT_LT(freund_error(faces, &CrackRun::k_j), 0.6 * freund_error(base, &CrackRun::k_j));
+  EXPECT_LT(dk, 0.03);
+}
+
+TEST(TipMode, TipFacesKeysAreChecked) {
+  const std::string half = scene_path("crack_half_10tc");
+  EXPECT_FALSE(tsph::load_scene(half).tip_faces.enabled) << "off unless the scene asks";
+  const auto s = tsph::load_scene(half, TIP_FACES);
+  ASSERT_TRUE(s.tip_faces.enabled);
+  ASSERT_EQ(s.tip_faces.tips.size(), 1u);  // from [sif]
+  EXPECT_DOUBLE_EQ(s.tip_faces.tips[0][0], 5.0);
+  EXPECT_DOUBLE_EQ(s.tip_faces.ahead[0][0], 1.0);
+  const std::string model_f = scene_path("crack_model_f_10tc");
+  const auto f = tsph::load_scene(model_f, {"tip_faces={}"});  // tips from the [[crack]] tables
+  ASSERT_EQ(f.tip_faces.tips.size(), 1u);
+  EXPECT_DOUBLE_EQ(f.tip_faces.tips[0][0], 5.0);
+  EXPECT_DOUBLE_EQ(f.tip_faces.ahead[0][0], 1.0);  // mouth (0, 0) → tip (5, 0)
+  EXPECT_EQ(f.tip_faces.ahead[0][1], 0.0);
+  try {
+    tsph::load_scene(model_f, {"tip_faces.ahead=[1.0, 0.0]"});
+    ADD_FAILURE() << "ahead beside [[crack]] tables was accepted";
+  } catch (const tsph::SceneError& e) {
+    EXPECT_EQ(e.key, "tip_faces.ahead") << e.what();
+  }
+  for (const auto& [bad, key] : std::vector<std::pair<std::vector<std::string>, std::string>>{
+           {{"tip_faces.ahead=[1.0, 1.0]"}, "tip_faces.ahead"},
+           {{"tip_faces.ahead=[0.5, 0.0]"}, "tip_faces.ahead"},
+           {{"tip_faces.colour=1"}, "tip_faces.colour"},
+           {{"tip_faces.ahead=[1.0, 0.0]", "kernel.fi=\"paper\""}, "tip_faces.tip_m"},
+           {{"tip_faces.ahead=[1.0, 0.0]", "kernel.correction=false"}, "tip_faces.tip_m"}}) {
+    try {
+      tsph::load_scene(half, bad);
+      ADD_FAILURE() << bad.front() << " was accepted";
+    } catch (const tsph::SceneError& e) {
+      EXPECT_EQ(e.key, key) << bad.front() << ": " << e.what();
+    }
+  }
+}
+
 TEST(TipMode, DISABLED_TargetFivePercent) {
-  // Issue 6's target, left failing on purpose: measured 0.0966 with the velocity filter (and no
-  // treatment tried here reaches 0.05 with K within 1 %; docs/stability/stability.md).
+  // Issue 6's target, left failing on purpose: measured 0.0966 with the velocity filter, 0.0560
+  // with [tip_faces] (K moved 2.33 %), 0.0545 with both (K 1.32 %); docs/stability/tip_mode.md.
   const CrackRun filt = run_crack(FILTER);
   EXPECT_LT(filt.at(filt.alt_stress, 10), 0.05);
 }

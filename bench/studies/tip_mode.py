@@ -1,17 +1,17 @@
 #!/usr/bin/env python3
 """Crack-tip mode study (method.md §9, issue 6): `bench/studies/tip_mode.py` (env TSPH_BUILD,
-output docs/stability/tip_mode.{csv,png}, tip_mode_refinement.csv; five 10 t_c runs and six
+output docs/stability/tip_mode.{csv,png}, tip_mode_refinement.csv; seven 10 t_c runs and nine
 under refinement, about 3 min on 2 cores).
 
 Runs the Mode-I half model to 10 t_c (cases/stability/crack_half_10tc.toml) untreated and with
-the tip filters named in RUNS, and from their own output:
+the tip treatments named in RUNS (filters, [tip_faces]), and from their own output:
 - the time series of the alternating tip mode (sif.csv: tip_alt_stress, tip_alt_opening; the
   older tip_mode_stress beside them) → tip_mode.csv, tip_mode.png (left, middle);
 - the change of K (stress fit) and K_J against the untreated run on [1.5, 3] t_c and their errors
   against 2 × Freund (summary.json) → printed table;
 - the high-pass σ_yy − ½(left + right neighbour) near the tip at 10 t_c (the last snapshot):
   where the mode lives → tip_mode.png (right);
-- the mode under refinement (REFINE: 0.05, 0.025, 0.0125 m; untreated and filtered) →
+- the mode under refinement (REFINE: 0.05, 0.025, 0.0125 m; untreated, filtered, tip faces) →
   tip_mode_refinement.csv and a second printed table.
 Needs /usr/bin/python3 with numpy, matplotlib and VTK (python3-vtk9).
 """
@@ -42,11 +42,15 @@ RUNS = {
     "velocity filter R=6Δx, strength 0.5": ["tip_filter.radius_spacings=6", "tip_filter.strength=0.5"],
     "velocity+stress filter R=3Δx": ["tip_filter.radius_spacings=3", 'tip_filter.fields="both"'],
     "both diagonals, no filter": ['virtual.cocircular="both"'],
+    "tip faces": ["tip_faces.ahead=[1.0, 0.0]"],
+    "tip faces + velocity filter R=3Δx": ["tip_faces.ahead=[1.0, 0.0]", "tip_filter.radius_spacings=3"],
 }
-# Refinement: the scene at 0.05, 0.025 and 0.0125 m, untreated and with the R = 3Δx velocity
-# filter (the filter's radius is in spacings, the mode's fit windows too) → tip_mode_refinement.csv.
+# Refinement: the scene at 0.05, 0.025 and 0.0125 m, untreated, with the R = 3Δx velocity filter
+# (its radius is in spacings, the mode's fit windows too) and with [tip_faces]
+# → tip_mode_refinement.csv.
 REFINE = {0.05: "[201, 41]", 0.025: "[401, 81]", 0.0125: "[801, 161]"}
-REFINE_RUNS = {"untreated": [], "velocity filter R=3Δx": ["tip_filter.radius_spacings=3"]}
+REFINE_RUNS = {"untreated": [], "velocity filter R=3Δx": ["tip_filter.radius_spacings=3"],
+               "tip faces": ["tip_faces.ahead=[1.0, 0.0]"]}
 
 
 def read_vtp(path):
@@ -98,6 +102,8 @@ def refinement(tmp):
 
             rows.append(dict(spacing_m=dx, run=name, alt_stress_3tc=at("tip_alt_stress", 3),
                              alt_stress_10tc=at("tip_alt_stress", 10),
+                             alt_stress_kj_3tc=at("tip_alt_stress_kj", 3),
+                             alt_stress_kj_10tc=at("tip_alt_stress_kj", 10),
                              alt_opening_3tc=at("tip_alt_opening", 3),
                              alt_opening_10tc=at("tip_alt_opening", 10),
                              near_tip_stress_10tc=at("near_tip_stress_normalised", 10),
@@ -109,12 +115,13 @@ def refinement(tmp):
         wr = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
         wr.writeheader()
         wr.writerows(rows)
-    print("\n| spacing | run | alt σ_yy 3 / 10 t_c | alt opening 3 / 10 t_c | σ_near/σ0 at 10 t_c | "
-          "amplitude / σ0 at 10 t_c | error vs 2×Freund K / K_J |")
-    print("|---|---|---|---|---|---|---|")
+    print("\n| spacing | run | alt σ_yy 3 / 10 t_c | over K_J 3 / 10 t_c | alt opening 3 / 10 t_c | "
+          "σ_near/σ0 at 10 t_c | amplitude / σ0 at 10 t_c | error vs 2×Freund K / K_J |")
+    print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['spacing_m']} m | {r['run']} | {r['alt_stress_3tc']:.4f} / "
-              f"{r['alt_stress_10tc']:.4f} | {r['alt_opening_3tc']:.3f} / {r['alt_opening_10tc']:.3f} | "
+              f"{r['alt_stress_10tc']:.4f} | {r['alt_stress_kj_3tc']:.4f} / "
+              f"{r['alt_stress_kj_10tc']:.4f} | {r['alt_opening_3tc']:.3f} / {r['alt_opening_10tc']:.3f} | "
               f"{r['near_tip_stress_10tc']:.2f} | {r['amplitude_over_sigma0_10tc']:.3f} | "
               f"{r['error_K_percent']:.3f} % / {r['error_K_J_percent']:.3f} % |")
 
@@ -142,16 +149,17 @@ def main():
     def at(s, key, t):
         return s[key][np.argmin(np.abs(s["t_over_tc"] - t))]
 
-    print("| run | alt σ_yy 3 t_c / 10 t_c | alt opening 3 / 10 t_c | old tip_mode_stress 10 t_c | "
-          "max ΔK, ΔK_J on [1.5, 3] t_c | error vs Freund K / K_J |")
-    print("|---|---|---|---|---|---|")
+    print("| run | alt σ_yy 3 t_c / 10 t_c | over K_J 3 / 10 t_c | alt opening 3 / 10 t_c | "
+          "old tip_mode_stress 10 t_c | max ΔK, ΔK_J on [1.5, 3] t_c | error vs Freund K / K_J |")
+    print("|---|---|---|---|---|---|---|")
     for name, sets, summary in rows:
         s = series[name]
         dk = 100 * np.max(np.abs(s["K_normalised"][w] / base["K_normalised"][w] - 1))
         dkj = 100 * np.max(np.abs(s["K_J_normalised"][w] / base["K_J_normalised"][w] - 1))
         e = summary["errors"]
         print(f"| {name} (`{sets or 'none'}`) | {at(s, 'tip_alt_stress', 3):.4f} / "
-              f"{at(s, 'tip_alt_stress', 10):.4f} | {at(s, 'tip_alt_opening', 3):.3f} / "
+              f"{at(s, 'tip_alt_stress', 10):.4f} | {at(s, 'tip_alt_stress_kj', 3):.4f} / "
+              f"{at(s, 'tip_alt_stress_kj', 10):.4f} | {at(s, 'tip_alt_opening', 3):.3f} / "
               f"{at(s, 'tip_alt_opening', 10):.3f} | {at(s, 'tip_mode_stress', 10):.3f} | "
               f"{dk:.2f} %, {dkj:.2f} % | {e['K_normalised']:.3f} % / {e['K_J_normalised']:.3f} % |")
 
@@ -159,20 +167,24 @@ def main():
     with open(os.path.join(OUT, "tip_mode.csv"), "w", newline="") as f:
         wr = csv.writer(f)
         wr.writerow(["run", "t_over_tc", "K_normalised", "K_J_normalised", "tip_alt_stress",
-                     "tip_alt_opening", "tip_mode_stress", "near_tip_stress_normalised"])
+                     "tip_alt_opening", "tip_mode_stress", "near_tip_stress_normalised",
+                     "tip_alt_stress_kj"])
         for name, s in series.items():
             for k in range(0, len(s["t_over_tc"]), 5):
                 wr.writerow([name] + [f"{s[c][k]:.6g}" for c in
                                       ("t_over_tc", "K_normalised", "K_J_normalised",
                                        "tip_alt_stress", "tip_alt_opening", "tip_mode_stress",
-                                       "near_tip_stress_normalised")])
+                                       "near_tip_stress_normalised", "tip_alt_stress_kj")])
     fig, ax = plt.subplots(1, 3, figsize=(16, 4.5))
     for name, s in series.items():
         late = s["t_over_tc"] >= 1.2  # before, σ_near is too small for a ratio
-        ax[0].plot(s["t_over_tc"][late], s["tip_alt_stress"][late], label=name)
+        line, = ax[0].plot(s["t_over_tc"][late], s["tip_alt_stress"][late], label=name)
+        ax[0].plot(s["t_over_tc"][late], s["tip_alt_stress_kj"][late], ls="--",
+                   color=line.get_color())
         ax[1].plot(s["t_over_tc"][late], s["tip_alt_opening"][late], label=name)
     ax[0].axhline(0.05, color="k", ls=":", label="target 0.05")
-    ax[0].set(xlabel="t / t_c", ylabel="|A| / σ_near", title="alternating σ_yy (Williams fit)",
+    ax[0].set(xlabel="t / t_c", ylabel="|A| / σ_near",
+              title="alternating σ_yy: over the fit's σ_near (solid), over K_J's (dashed)",
               ylim=(0, 0.3))
     ax[1].set(xlabel="t / t_c", ylabel="|A| / RMS", title="alternating face opening velocity")
     ax[0].legend(fontsize=7)

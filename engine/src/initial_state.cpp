@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdint>
 #include <map>
 #include <numeric>
@@ -289,6 +290,16 @@ InitialState build_initial_state(const Scene& scene) {
       s.edge_prev[i] = prev[i];
       s.edge_next[i] = next[i];
     }
+  }
+  // [tip_faces]: every tip must be a real particle (the solver takes the nearest one).
+  for (const auto& tip : scene.tip_faces.tips) {
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < n; ++i) best = std::min(best, std::hypot(s.x[i] - tip[0], s.y[i] - tip[1]));
+    if (!(best <= 0.5 * scene.min_spacing()))
+      throw SceneError(scene.file, 0, "tip_faces.tip_m",
+                       "no real particle within half a spacing of the tip (" +
+                           std::to_string(tip[0]) + ", " + std::to_string(tip[1]) +
+                           "); the nearest is " + std::to_string(best) + " m away");
   }
   // The order in memory (scene.hpp particles.order): the cell list's cell, R = κ Δx_min.
   if (scene.particles.order != ParticleOrder::Layout)

@@ -124,7 +124,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   Series sif_series{"sif",
                     {"t", "t_over_tc", "K", "K_normalised", "fit_residual", "opening_velocity",
                      "tip_mode_stress", "tip_mode_opening", "K_J", "K_J_normalised", "tip_alt_stress",
-                     "tip_alt_opening", "near_tip_stress_normalised"},
+                     "tip_alt_opening", "near_tip_stress_normalised", "tip_alt_stress_kj"},
                     {}};
   if (scene.sif.enabled) {
     if constexpr (Dim == 2) {
@@ -144,7 +144,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     std::vector<double> row{solver.time(), solver.time() / sif->t_c(), x.k, x.k_normalised,
                             x.fit_residual, x.opening_velocity, x.tip_mode_stress,
                             x.tip_mode_opening, x.k_j, x.k_j_normalised, x.tip_alt_stress,
-                            x.tip_alt_opening, x.near_tip_stress};
+                            x.tip_alt_opening, x.near_tip_stress, x.tip_alt_stress_kj};
     sif_series.add(std::move(row));
   };
 
@@ -482,6 +482,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     sum.extra.emplace_back("tip_mode_opening_final", last[7]);
     sum.extra.emplace_back("tip_alt_stress_final", last[10]);
     sum.extra.emplace_back("tip_alt_opening_final", last[11]);
+    sum.extra.emplace_back("tip_alt_stress_kj_final", last[13]);
     sum.extra.emplace_back("sif_fit_points", double(sif->fit_points()));
     sum.extra.emplace_back("j_integral_cells", double(sif->j_cells()));
   }

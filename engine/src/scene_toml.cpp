@@ -853,6 +853,56 @@ TipFilterOptions parse_tip_filter(const TableReader& root, int dim,
   return o;
 }
 
+TipFacesOptions parse_tip_faces(const TableReader& root, int dim, const KernelOptions& kernel,
+                                const std::vector<Crack>& cracks, const SifOptions& sif) {
+  TipFacesOptions o;
+  if (!root.has("tip_faces")) return o;
+  const TableReader r(root.context(), root.subtable("tip_faces"), "tip_faces", {"tip_m", "ahead"});
+  if (dim != 2) r.fail("tip_m", "the crack faces need a 2D (rectangle) scene");
+  if (!kernel.correction || kernel.fi != FiChoice::LinearExact)
+    r.fail("tip_m", "edits step 1's cell-vertex average, which only kernel.fi = \"linear-exact\" "
+                    "with kernel.correction = true uses");
+  o.enabled = true;
+  std::array<double, 2> ahead = sif.ahead;
+  const bool has_ahead = r.has("ahead");
+  if (has_ahead) {
+    const auto a = r.numbers("ahead", 2, " ([ax, ay])");
+    const bool axis = (std::abs(a[0]) == 1 && a[1] == 0) || (a[0] == 0 && std::abs(a[1]) == 1);
+    if (!axis)
+      r.fail("ahead", "must be an axis unit vector ([1, 0], [-1, 0], [0, 1] or [0, -1]), got [" +
+                          fmt(a[0]) + ", " + fmt(a[1]) + "]");
+    ahead = {a[0], a[1]};
+  }
+  if (r.has("tip_m")) {
+    const auto t = r.numbers("tip_m", 2, " ([x, y])");
+    if (!has_ahead && !sif.enabled)
+      r.fail("ahead", "missing; with tip_m and no [sif] table the direction into the ligament is "
+                      "needed");
+    o.tips.push_back({t[0], t[1]});
+    o.ahead.push_back(ahead);
+  } else if (!cracks.empty()) {
+    if (has_ahead)
+      r.fail("ahead", "the [[crack]] tables give each tip's direction; name a tip with tip_m to "
+                      "set it");
+    for (const auto& k : cracks) {
+      const double dx = k.tip[0] - k.mouth[0], dy = k.tip[1] - k.mouth[1];
+      o.tips.push_back(k.tip);
+      o.ahead.push_back(std::abs(dx) >= std::abs(dy) ? std::array<double, 2>{dx > 0 ? 1.0 : -1.0, 0.0}
+                                                     : std::array<double, 2>{0.0, dy > 0 ? 1.0 : -1.0});
+    }
+  } else if (sif.enabled) {
+    o.tips.push_back(sif.tip);
+    o.ahead.push_back(ahead);
+  } else {
+    r.fail("tip_m", "missing; with no [[crack]] and no [sif] table the tip must be named");
+  }
+  for (const auto& a : o.ahead)
+    if (!((std::abs(a[0]) == 1 && a[1] == 0) || (a[0] == 0 && std::abs(a[1]) == 1)))
+      r.fail("ahead", "the direction into the ligament must be along an axis (from [sif] ahead: [" +
+                          fmt(a[0]) + ", " + fmt(a[1]) + "])");
+  return o;
+}
+
 AnalyticReference parse_reference(const TableReader& root, const std::vector<Probe>& probes,
                                   const SifOptions& sif) {
   AnalyticReference ref;
@@ -958,7 +1008,8 @@ Scene parse_document(const toml::table& doc, const std::string& name) {
   const TableReader root(
       c, doc, "",
       {"title", "effects", "allow_unstable", "precision", "material", "particles", "kernel", "time", "initial",
-       "boundary", "probe", "virtual", "crack", "sif", "tip_filter", "output", "reference"});
+       "boundary", "probe", "virtual", "crack", "sif", "tip_filter", "tip_faces", "output",
+       "reference"});
   Scene s;
   s.file = name;
   s.title = root.string("title", "");
@@ -983,6 +1034,7 @@ Scene parse_document(const toml::table& doc, const std::string& name) {
   s.cracks = parse_cracks(root, s.dim());
   s.sif = parse_sif(root, s.dim());
   s.tip_filter = parse_tip_filter(root, s.dim(), s.cracks, s.sif);
+  s.tip_faces = parse_tip_faces(root, s.dim(), s.kernel, s.cracks, s.sif);
   s.output = parse_output(root);
   s.reference = parse_reference(root, s.probes, s.sif);
   return s;

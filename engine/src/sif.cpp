@@ -59,6 +59,7 @@ SifSampler::SifSampler(const Scene& scene, const InitialState& init) {
   // The alternating-mode fits (see the header): particles within 4Δx, faces up to 6 behind.
   {
     const double dx = scene.min_spacing();
+    dx_ = dx;
     std::map<int, std::size_t> at;
     for (std::size_t k = 0; k < particles_.size(); ++k) at.emplace(particles_[k], k);
     auto slot_of = [&](int i) {
@@ -190,6 +191,7 @@ SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride, doub
   // The odd–even component of an even number of samples only (a trailing odd one would bias it).
   if (st.size() % 2) st.pop_back();
   if (op.size() % 2 && op.size() > 1) op.pop_back();
+  double alt_amplitude = 0;  // |A| of the alternating σ_nn fit (Pa)
   s.tip_mode_stress = odd_even(st);
   s.tip_mode_opening = odd_even(op);
   {
@@ -207,6 +209,7 @@ SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride, doub
       const double near = c[1];  // term 1 at r = Δx ahead: K/√(2πΔx)
       s.near_tip_stress = near / o_sigma0_;
       s.tip_alt_stress = near != 0 ? std::abs(c[0]) / std::abs(near) : 0.0;
+      alt_amplitude = std::abs(c[0]);
     }
     std::vector<std::vector<double>> fb(3);
     std::vector<double> fp, fo;
@@ -292,6 +295,8 @@ SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride, doub
   }
   s.k_j = (J < 0 ? -1.0 : 1.0) * std::sqrt(std::abs(J) * e_prime_);
   s.k_j_normalised = s.k_j / scale_;
+  const double near_j = std::abs(s.k_j) / std::sqrt(2 * M_PI * dx_);
+  s.tip_alt_stress_kj = near_j > 0 ? alt_amplitude / near_j : 0.0;
   return s;
 }
 

@@ -132,6 +132,22 @@
 //   strength = 1.0                            [1] α at the tip, in (0, 1]
 //   fields = "velocity"                       ["velocity"] "velocity", "stress" or "both"
 //
+//   [tip_faces]                               [none] the traction-free crack faces reach the
+//                                             tip (method.md §9, the tip mode): in step 1 a cell
+//                                             that has the tip particle as a vertex and its
+//                                             centroid behind the tip (initial positions) takes,
+//                                             in its vertex average, the tip's traction
+//                                             components on the crack line as 0 (σ_yy, σ_xy for
+//                                             a crack along x), as at the face particles; cells
+//                                             ahead of the tip see its whole stress. For
+//                                             traction-free faces; needs kernel.fi =
+//                                             "linear-exact" with the correction (the vertex
+//                                             average)
+//   tip_m = [x, y]                            [every [[crack]] tip, else sif.tip_m] the tip: the
+//                                             real particle nearest to it (within ½ spacing)
+//   ahead = [1, 0]                            [each [[crack]]'s mouth → tip, else sif.ahead] axis
+//                                             unit vector from the tip into the ligament
+//
 //   [output]
 //   probe_every = 1                           [1] steps between probe samples (0: never)
 //   energy_every = 1                          [1] steps between energy samples (0: never)
@@ -300,6 +316,13 @@ struct TipFilterOptions {
   bool velocity = true, stress = false;
 };
 
+/// The crack faces reaching the tip in step 1 (method.md §9); see the doc comment above.
+struct TipFacesOptions {
+  bool enabled = false;
+  std::vector<std::array<double, 2>> tips;   // resolved tips
+  std::vector<std::array<double, 2>> ahead;  // per tip: axis unit vector into the ligament
+};
+
 struct OutputOptions {
   int probe_every = 1;
   int energy_every = 1;
@@ -340,6 +363,7 @@ struct Scene {
   std::vector<Crack> cracks;
   SifOptions sif;
   TipFilterOptions tip_filter;
+  TipFacesOptions tip_faces;
   OutputOptions output;
   Effects effects;
   bool allow_unstable = false;

@@ -12,6 +12,8 @@
 //   σ_nn is prescribed) fitted by the terms n = 1, 3, 5, 6 of the Williams expansion of mode I
 //   (terms 2 and 4 have no σ_nn), Σ a_n r^{n/2−1} f_n(θ), plus A (−1)^c; tip_alt_stress =
 //   A / σ_near, σ_near = K/√(2πΔx) the singular term's σ_nn at r = Δx ahead (the near-tip stress).
+//   tip_alt_stress_kj = A / (K_J/√(2πΔx)): the same amplitude over the singular stress at r = Δx
+//   that the J integral's K gives (below), which does not depend on the near-tip fit.
 //   opening: the face opening velocity at the first six face positions behind the tip (r = jΔx)
 //   fitted by b1 √r + b3 r^{3/2} + b5 r^{5/2} (the powers of the face displacement of the
 //   Williams expansion) plus A (−1)^j; tip_alt_opening = A / (RMS of the smooth part).
@@ -49,6 +51,7 @@ struct SifSample {
   double tip_alt_stress = 0;    // alternating σ_nn amplitude / near-tip σ_nn (Williams fit)
   double tip_alt_opening = 0;   // alternating opening-velocity amplitude / smooth RMS
   double near_tip_stress = 0;   // σ_near/σ0: the singular term's σ_nn at r = Δx ahead
+  double tip_alt_stress_kj = 0;  // the same amplitude / (K_J/√(2πΔx))
 };
 
 /// Least-squares amplitude of the alternating part of `f` over `basis` (smooth columns) plus
@@ -102,6 +105,7 @@ class SifSampler {
   std::vector<double> prev_v_;  // velocities (x, y) per particle at prev_t_
   double prev_t_ = std::numeric_limits<double>::quiet_NaN();
   double ahead_x_ = 1, ahead_y_ = 0, density_ = 0, e_prime_ = 0, j_factor_ = 1;
+  double dx_ = 0;  // the smallest spacing: the alternating fits' column unit
   int normal_stress_ = 1, normal_axis_ = 1;
   double body_side_ = 1;  // one-sided faces: +1 when the body lies on the +n side
   double scale_ = 1, t_c_ = 1, o_sigma0_ = 1;

@@ -7,7 +7,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <array>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -98,6 +100,7 @@ class Solver {
       virtual_rule_ = ValueRule::Shepard;  // not used for values: cell-vertex averages instead
     }
     vertex_values_ = scene.kernel.correction && scene.kernel.fi == FiChoice::LinearExact;
+    resolve_tip_faces(scene, init);
     upload(init);
     update_geometry();
     update_weights();
@@ -119,6 +122,8 @@ class Solver {
   const std::vector<std::string>& log() const { return log_; }
   Kokkos::View<int*, Mem> face() const { return real_face_; }
   int retriangulations() const { return retriangulations_; }
+  /// [tip_faces]: the cells whose vertex average takes a tip's traction as 0 (empty without).
+  const std::vector<int>& tip_face_cells() const { return tip_face_cells_; }
 
   /// One time step tⁿ → tⁿ⁺¹.
   void step() {
@@ -506,6 +511,7 @@ class Solver {
     Kokkos::deep_copy(incident_, hi);
     area0_ = Field("tsph::virtual::initial_measure", nc);
     mesh_fresh_ = true;
+    plan_tip_faces(mesh);
     const auto facets = boundary_facets(mesh);
     facets_ = Kokkos::View<int* [3], Mem>("tsph::virtual::boundary_facets", facets.size());
     auto hf = Kokkos::create_mirror_view(facets_);
@@ -784,6 +790,73 @@ class Solver {
         o.stress, init.x, init.y, virt_.size(), keep_bits);
   }
 
+  /// [tip_faces]: each tip's real particle (the nearest to tip_m, within half a spacing) and the
+  /// stress components that are its traction on the crack line; the initial positions, which
+  /// decide "behind the tip" for every mesh the run uses (so a resumed run plans the same).
+  void resolve_tip_faces(const Scene& scene, const InitialState& init) {
+    const auto& o = scene.tip_faces;
+    if (!o.enabled || Dim != 2) return;
+    tip_faces_x0_ = init.x;
+    tip_faces_y0_ = init.y;
+    for (std::size_t t = 0; t < o.tips.size(); ++t) {
+      int best = -1;
+      double d2 = std::numeric_limits<double>::infinity();
+      for (std::size_t i = 0; i < init.size(); ++i) {
+        const double dx = init.x[i] - o.tips[t][0], dy = init.y[i] - o.tips[t][1];
+        if (dx * dx + dy * dy < d2) {
+          d2 = dx * dx + dy * dy;
+          best = int(i);
+        }
+      }
+      if (!(std::sqrt(d2) <= 0.5 * scene.min_spacing()))
+        throw std::invalid_argument(
+            "tip_faces.tip_m = [" + std::to_string(o.tips[t][0]) + ", " +
+            std::to_string(o.tips[t][1]) + "]: no real particle within half a spacing of it (" +
+            "the nearest is " + std::to_string(std::sqrt(d2)) + " m away)");
+      tip_faces_particle_.push_back(best);
+      tip_faces_ahead_.push_back(o.ahead[t]);
+      // n ⟂ the crack line: σ_nn and σ_nt are the traction the faces carry (zero).
+      tip_faces_zero_.push_back(o.ahead[t][0] != 0 ? (1 << voigt::YY) | (1 << voigt::XY)
+                                                   : (1 << voigt::XX) | (1 << voigt::XY));
+    }
+  }
+
+  /// The cells that see a tip as part of the faces: the tip is a vertex and the centroid (at the
+  /// initial positions) lies behind it. Per cell: the tip's vertex slot (-1: none) and the mask
+  /// of the stress components taken as 0 there.
+  void plan_tip_faces(const Mesh& mesh) {
+    const std::size_t nc = tip_faces_particle_.empty() ? 0 : mesh.cells.size();
+    tip_slot_ = Kokkos::View<int*, Mem>("tsph::tip_faces::slot", nc);
+    tip_zero_ = Kokkos::View<int*, Mem>("tsph::tip_faces::zero", nc);
+    tip_face_cells_.clear();
+    if (nc == 0) return;
+    auto hs = Kokkos::create_mirror_view(tip_slot_);
+    auto hz = Kokkos::create_mirror_view(tip_zero_);
+    for (std::size_t c = 0; c < nc; ++c) {
+      hs(c) = -1;
+      hz(c) = 0;
+      const auto& v = mesh.cells[c];
+      const double cx = (tip_faces_x0_[v[0]] + tip_faces_x0_[v[1]] + tip_faces_x0_[v[2]]) / 3;
+      const double cy = (tip_faces_y0_[v[0]] + tip_faces_y0_[v[1]] + tip_faces_y0_[v[2]]) / 3;
+      for (std::size_t t = 0; t < tip_faces_particle_.size(); ++t) {
+        const int p = tip_faces_particle_[t];
+        const double along = (cx - tip_faces_x0_[p]) * tip_faces_ahead_[t][0] +
+                             (cy - tip_faces_y0_[p]) * tip_faces_ahead_[t][1];
+        for (int q = 0; q < CORNERS; ++q) {
+          if (v[q] != p || !(along < 0)) continue;
+          if (hs(c) >= 0)
+            throw std::invalid_argument("tip_faces: two crack tips are vertices of cell " +
+                                        std::to_string(c));
+          hs(c) = q;
+          hz(c) = tip_faces_zero_[t];
+          tip_face_cells_.push_back(int(c));
+        }
+      }
+    }
+    Kokkos::deep_copy(tip_slot_, hs);
+    Kokkos::deep_copy(tip_zero_, hz);
+  }
+
   /// One application of the tip filter every tip_filter.every steps; nothing without one.
   void filter_tip() {
     if (!tip_filter_.enabled() || (step_ + 1) % tip_filter_.every != 0) return;
@@ -805,6 +878,9 @@ class Solver {
     const auto cells = cells_;
     const auto law = law_;
     const bool vertex_values = vertex_values_;
+    const bool tip_faces = tip_slot_.extent(0) > 0;
+    const auto tip_slot = tip_slot_;
+    const auto tip_zero = tip_zero_;
     const Scalar tau = Scalar(0.5 * dt_);
     using Sums = PairSums<Dim, Scalar>;
     const auto add = KOKKOS_LAMBDA(Sums & s, const int j, const Scalar a, const Scalar(&g)[Dim]) {
@@ -830,10 +906,15 @@ class Solver {
             for (int d = 0; d < Dim; ++d) fv[d] = 0;
             for (int c = 0; c < NS; ++c) fs[c] = 0;
             frho = 0;
+            // [tip_faces]: behind a crack tip the cell sees the tip's traction as the faces'
+            // (zero), not its singular value.
+            const int ts = tip_faces ? tip_slot(k) : -1;
+            const int tz = ts >= 0 ? tip_zero(k) : 0;
             for (int q = 0; q < CORNERS; ++q) {
               const int j = cells(k, q);
               for (int d = 0; d < Dim; ++d) fv[d] += rv[d](j) / CORNERS;
-              for (int c = 0; c < NS; ++c) fs[c] += rs[c](j) / CORNERS;
+              for (int c = 0; c < NS; ++c)
+                if (q != ts || !((tz >> c) & 1)) fs[c] += rs[c](j) / CORNERS;
               frho += rm(j) / rvol(j) / CORNERS;
             }
           }
@@ -981,6 +1062,10 @@ class Solver {
   Kokkos::View<int*, Mem> real_face_, real_crack_, virtual_face_, virtual_crack_;
   PairWeights<Dim, Scalar, Mem> to_virtual_, to_real_;
   TipFilter<Dim, Scalar, Mem> tip_filter_;
+  std::vector<int> tip_faces_particle_, tip_faces_zero_, tip_face_cells_;
+  std::vector<std::array<double, 2>> tip_faces_ahead_;
+  std::vector<double> tip_faces_x0_, tip_faces_y0_;
+  Kokkos::View<int*, Mem> tip_slot_, tip_zero_;  // per cell ([tip_faces]; empty without)
   std::vector<BoundaryCombination> combos_;
   Kokkos::View<int*, Mem> mask_, traction_;
   Kokkos::View<Scalar* [COMPONENTS], Mem> at_half_, at_full_;

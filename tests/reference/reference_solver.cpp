@@ -421,6 +421,35 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
   std::vector<std::array<double, 3>> sv(NV);
   const int nverts = dim == 1 ? 2 : 3;
 
+  // [tip_faces]: a cell with a crack tip as a vertex and its centroid behind the tip (initial
+  // positions) leaves the tip's traction components (σ_yy, σ_xy for a crack along x) out of its
+  // vertex average: taken as 0, as at the faces.
+  std::vector<int> tip_vertex(NV, -1);
+  std::vector<std::array<bool, 3>> tip_drop(NV, {false, false, false});
+  if (scene.tip_faces.enabled) {
+    for (std::size_t t = 0; t < scene.tip_faces.tips.size(); ++t) {
+      const auto& tip = scene.tip_faces.tips[t];
+      const auto& ahead = scene.tip_faces.ahead[t];
+      int p = 0;
+      for (int i = 1; i < N; ++i)
+        if (std::hypot(initial.x[i][0] - tip[0], initial.x[i][1] - tip[1]) <
+            std::hypot(initial.x[p][0] - tip[0], initial.x[p][1] - tip[1]))
+          p = i;
+      for (int k = 0; k < NV; ++k) {
+        const auto& c = mesh.cells[k];
+        double centroid[2] = {0, 0};
+        for (int q = 0; q < 3; ++q)
+          for (int a = 0; a < 2; ++a) centroid[a] += initial.x[c[q]][a] / 3.0;
+        const double along = (centroid[0] - initial.x[p][0]) * ahead[0] +
+                             (centroid[1] - initial.x[p][1]) * ahead[1];
+        if (along >= 0 || (c[0] != p && c[1] != p && c[2] != p)) continue;
+        tip_vertex[k] = p;
+        tip_drop[k] = ahead[0] != 0 ? std::array<bool, 3>{false, true, true}   // σ_yy, σ_xy
+                                    : std::array<bool, 3>{true, false, true};  // σ_xx, σ_xy
+      }
+    }
+  }
+
   for (int step = 0; step < steps; ++step) {
     const double t_half = t0 + (step + 0.5) * dt;
     const double t_new = t0 + (step + 1.0) * dt;
@@ -443,7 +472,8 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
         for (int q = 0; q < nverts; ++q) {
           const int J = mesh.cells[k][q];
           for (int c = 0; c < 2; ++c) vh[c] += st.v[J][c] / nverts;
-          for (int c = 0; c < 3; ++c) sh[c] += st.sigma[J][c] / nverts;
+          for (int c = 0; c < 3; ++c)
+            if (J != tip_vertex[k] || !tip_drop[k][c]) sh[c] += st.sigma[J][c] / nverts;
           rh += rho[J] / nverts;
         }
       } else {
