@@ -34,16 +34,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-REVOLUTION = 2 * math.pi / 10.0  # s, at the scene's Ω = 10 rad/s
-
-
-def driver():
-    build = os.environ.get("TSPH_BUILD", os.path.join(ROOT, "build", "openmp"))
-    exe = os.path.join(build, "bench", "tsph_tensile_study")
-    if not os.path.exists(exe):
-        sys.exit(f"disk_drift study: {exe} is missing; build the target tsph_tensile_study")
-    return exe
+from tensile import ROOT, driver  # noqa: E402  (the same driver, bench/tensile_study.cpp)
 
 
 def spin(group, label, rings=5, courant=0.8, omega=10.0, revolutions=0.25, sets=(), every=100,

@@ -80,22 +80,29 @@ def highpass_map(snapshot):
     return grid
 
 
+def run_engine(out, sets):
+    """One run of the scene with `sets` overrides into `out`: (sif.csv columns, summary.json)."""
+    cmd = [ENGINE, "run", SCENE, "--out", out]
+    for x in sets:
+        cmd += ["--set", x]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                   env=dict(os.environ, OMP_PROC_BIND="false"))
+    with open(os.path.join(out, "sif.csv")) as f:
+        data = list(csv.DictReader(f))
+    with open(os.path.join(out, "summary.json")) as f:
+        summary = json.load(f)
+    return {k: np.array([float(r[k]) for r in data]) for k in data[0]}, summary
+
+
 def refinement(tmp):
     """The mode under refinement (no snapshots): one row per spacing and treatment."""
     rows = []
     for dx, count in REFINE.items():
         for name, sets in REFINE_RUNS.items():
             out = os.path.join(tmp, f"refine_{dx}_{len(rows)}")
-            cmd = [ENGINE, "run", SCENE, "--out", out, "--set", f"particles.count={count}",
-                   "--set", "output.snapshot_every=0"]
-            for x in sets:
-                cmd += ["--set", x]
-            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                           env=dict(os.environ, OMP_PROC_BIND="false"))
-            with open(os.path.join(out, "sif.csv")) as f:
-                data = list(csv.DictReader(f))
-            s = {k: np.array([float(r[k]) for r in data]) for k in data[0]}
-            e = json.load(open(os.path.join(out, "summary.json")))["errors"]
+            s, summary = run_engine(out, [f"particles.count={count}", "output.snapshot_every=0"]
+                                    + sets)
+            e = summary["errors"]
 
             def at(key, t):
                 return s[key][np.argmin(np.abs(s["t_over_tc"] - t))]
@@ -131,15 +138,7 @@ def main():
     series, rows, maps = {}, [], {}
     for name, sets in RUNS.items():
         out = os.path.join(tmp, str(len(series)))
-        cmd = [ENGINE, "run", SCENE, "--out", out]
-        for s in sets:
-            cmd += ["--set", s]
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                       env=dict(os.environ, OMP_PROC_BIND="false"))
-        with open(os.path.join(out, "sif.csv")) as f:
-            data = list(csv.DictReader(f))
-        series[name] = {k: np.array([float(r[k]) for r in data]) for k in data[0]}
-        summary = json.load(open(os.path.join(out, "summary.json")))
+        series[name], summary = run_engine(out, sets)
         snaps = sorted(os.listdir(os.path.join(out, "snapshots")))
         maps[name] = highpass_map(os.path.join(out, "snapshots", snaps[-1]))
         rows.append((name, " ".join("--set " + s for s in sets), summary))
