@@ -1,21 +1,35 @@
 #!/usr/bin/env bash
-# Resume with a weighted virtual set (virtual.cocircular = "both": Mesh::weight, checkpointed as
-# virtual.weight):   checkpoint_weighted.sh TSPH_ENGINE CASES_DIR
-# Runs the crack half model with both lattice diagonals and --checkpoint-every, then resumes a
-# copy of its output from the last checkpoint (mid-run) and requires the resumed run's outputs
-# (sif.csv, energy.csv, the .pvd index and the last snapshot) to equal the first run's byte for
-# byte. Without the weights restored the virtual volumes would double on resume and every field
-# after it would differ.
+# Resume a crack run whose solver holds state derived from the mesh:
+#   checkpoint_weighted.sh TSPH_ENGINE CASES_DIR [weighted | tip_faces]
+# weighted (default): a weighted virtual set (virtual.cocircular = "both": Mesh::weight,
+#   checkpointed as virtual.weight); without the weights restored the virtual volumes would
+#   double on resume and every field after it would differ.
+# tip_faces: [tip_faces], whose cells behind the tip are planned again from the restored mesh
+#   and the initial positions.
+# Runs the crack half model with --checkpoint-every, then resumes a copy of its output from the
+# last checkpoint (mid-run) and requires the resumed run's outputs (sif.csv, energy.csv, the .pvd
+# index and the last snapshot) to equal the first run's byte for byte.
 set -uo pipefail
 engine=$1
 scene=$2/stability/crack_half_10tc.toml
+mode=${3:-weighted}
 tmp=$(mktemp -d) || exit 2
 trap 'rm -rf "$tmp"' EXIT INT TERM
-sets=(--set 'virtual.cocircular="both"' --set output.snapshot_every=200)
+case $mode in
+  weighted) sets=(--set 'virtual.cocircular="both"' --set output.snapshot_every=200) ;;
+  tip_faces) sets=(--set 'tip_faces.ahead=[1.0, 0.0]' --set output.snapshot_every=200) ;;
+  *) echo "usage: $0 TSPH_ENGINE CASES_DIR [weighted | tip_faces]"; exit 2 ;;
+esac
 "$engine" --threads 2 run "$scene" --out "$tmp/a" --checkpoint-every 150 "${sets[@]}" \
   >"$tmp/a.log" 2>&1 || { echo "FAIL: the first run failed"; cat "$tmp/a.log"; exit 1; }
-grep -q "32000 virtual" "$tmp/a.log" ||
-  { echo "FAIL: not the both-diagonals virtual set"; cat "$tmp/a.log"; exit 1; }
+if [ "$mode" = weighted ]; then
+  grep -q "32000 virtual" "$tmp/a.log" ||
+    { echo "FAIL: not the both-diagonals virtual set"; cat "$tmp/a.log"; exit 1; }
+else  # the rule was on: the mode at 10 t_c is 0.056 with it, 0.118 without
+  alt=$(sed -n 's/.*"tip_alt_stress_final": \([0-9.e+-]*\).*/\1/p' "$tmp/a/summary.json")
+  awk -v a="$alt" 'BEGIN { exit !(a != "" && a < 0.08) }' ||
+    { echo "FAIL: tip_faces not in effect (tip_alt_stress_final '$alt')"; exit 1; }
+fi
 cp -r "$tmp/a" "$tmp/b"
 rm "$tmp/b/summary.json"
 "$engine" --threads 2 run --resume "$tmp/b" >"$tmp/b.log" 2>&1 ||
