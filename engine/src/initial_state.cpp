@@ -88,6 +88,15 @@ void boundary_neighbours(const Mesh& mesh, std::size_t n, std::vector<int>& prev
   }
 }
 
+std::pair<int, double> nearest_particle(const InitialState& init, std::array<double, 2> point) {
+  std::pair<int, double> best{-1, std::numeric_limits<double>::infinity()};
+  for (std::size_t i = 0; i < init.size(); ++i) {
+    const double d = std::hypot(init.x[i] - point[0], (init.y.empty() ? 0.0 : init.y[i]) - point[1]);
+    if (d < best.second) best = {int(i), d};
+  }
+  return best;
+}
+
 InitialState build_initial_state(const Scene& scene) {
   InitialState s;
   s.dim = scene.dim();
@@ -293,8 +302,7 @@ InitialState build_initial_state(const Scene& scene) {
   }
   // [tip_faces]: every tip must be a real particle (the solver takes the nearest one).
   for (const auto& tip : scene.tip_faces.tips) {
-    double best = std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < n; ++i) best = std::min(best, std::hypot(s.x[i] - tip[0], s.y[i] - tip[1]));
+    const double best = nearest_particle(s, tip).second;
     if (!(best <= 0.5 * scene.min_spacing()))
       throw SceneError(scene.file, 0, "tip_faces.tip_m",
                        "no real particle within half a spacing of the tip (" +

@@ -863,12 +863,14 @@ TipFacesOptions parse_tip_faces(const TableReader& root, int dim, const KernelOp
     r.fail("tip_m", "edits step 1's cell-vertex average, which only kernel.fi = \"linear-exact\" "
                     "with kernel.correction = true uses");
   o.enabled = true;
+  const auto is_axis = [](const std::array<double, 2>& a) {
+    return (std::abs(a[0]) == 1 && a[1] == 0) || (a[0] == 0 && std::abs(a[1]) == 1);
+  };
   std::array<double, 2> ahead = sif.ahead;
   const bool has_ahead = r.has("ahead");
   if (has_ahead) {
     const auto a = r.numbers("ahead", 2, " ([ax, ay])");
-    const bool axis = (std::abs(a[0]) == 1 && a[1] == 0) || (a[0] == 0 && std::abs(a[1]) == 1);
-    if (!axis)
+    if (!is_axis({a[0], a[1]}))
       r.fail("ahead", "must be an axis unit vector ([1, 0], [-1, 0], [0, 1] or [0, -1]), got [" +
                           fmt(a[0]) + ", " + fmt(a[1]) + "]");
     ahead = {a[0], a[1]};
@@ -897,7 +899,7 @@ TipFacesOptions parse_tip_faces(const TableReader& root, int dim, const KernelOp
     r.fail("tip_m", "missing; with no [[crack]] and no [sif] table the tip must be named");
   }
   for (const auto& a : o.ahead)
-    if (!((std::abs(a[0]) == 1 && a[1] == 0) || (a[0] == 0 && std::abs(a[1]) == 1)))
+    if (!is_axis(a))
       r.fail("ahead", "the direction into the ligament must be along an axis (from [sif] ahead: [" +
                           fmt(a[0]) + ", " + fmt(a[1]) + "])");
   return o;

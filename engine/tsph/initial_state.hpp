@@ -4,6 +4,7 @@
 #include <array>
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tsph/scene.hpp"
@@ -46,6 +47,9 @@ struct InitialState {
   double min_spacing = 0;
   std::size_t size() const { return x.size(); }
 };
+
+/// The real particle nearest to `point` (the first of equals) and its distance; {-1, ∞} if none.
+std::pair<int, double> nearest_particle(const InitialState& init, std::array<double, 2> point);
 
 /// Cell measures (1D length, 2D signed area) and real volumes (a share of each incident cell).
 std::vector<double> cell_measures(const Mesh& mesh, const std::vector<double>& x,

@@ -9,7 +9,6 @@
 #include <cmath>
 #include <array>
 #include <cstdint>
-#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -799,20 +798,12 @@ class Solver {
     tip_faces_x0_ = init.x;
     tip_faces_y0_ = init.y;
     for (std::size_t t = 0; t < o.tips.size(); ++t) {
-      int best = -1;
-      double d2 = std::numeric_limits<double>::infinity();
-      for (std::size_t i = 0; i < init.size(); ++i) {
-        const double dx = init.x[i] - o.tips[t][0], dy = init.y[i] - o.tips[t][1];
-        if (dx * dx + dy * dy < d2) {
-          d2 = dx * dx + dy * dy;
-          best = int(i);
-        }
-      }
-      if (!(std::sqrt(d2) <= 0.5 * scene.min_spacing()))
+      const auto [best, distance] = nearest_particle(init, o.tips[t]);
+      if (!(distance <= 0.5 * scene.min_spacing()))
         throw std::invalid_argument(
             "tip_faces.tip_m = [" + std::to_string(o.tips[t][0]) + ", " +
             std::to_string(o.tips[t][1]) + "]: no real particle within half a spacing of it (" +
-            "the nearest is " + std::to_string(std::sqrt(d2)) + " m away)");
+            "the nearest is " + std::to_string(distance) + " m away)");
       tip_faces_particle_.push_back(best);
       tip_faces_ahead_.push_back(o.ahead[t]);
       // n ⟂ the crack line: σ_nn and σ_nt are the traction the faces carry (zero).
