@@ -221,7 +221,7 @@ TEST(TipMode, TipFacesStopTheModeGrowing) {
   // [tip_faces]: the cells behind the tip take its σ_yy, σ_xy as the faces' (zero) in step 1.
   // Measured: alternating σ_yy 0.0562 at 3 t_c, 0.0560 at 10 t_c (untreated 0.0922 → 0.1181),
   // at most 0.0579 after 3 t_c: it no longer grows. Part of that is the near-tip fit's singular
-  // term, which the rule makes 23-27 % larger than K_J gives (untreated: 1.13 → 0.92 of it);
+  // term, which the rule makes 22-27 % larger than K_J gives (untreated: 1.13 → 0.92 of it);
   // over K_J's singular stress (tip_alt_stress_kj) the mode is 0.0716 → 0.0686 against the
   // untreated 0.1043 → 0.1084: a third lower, and flat in both. K_J is closer to 2 × Freund
   // (0.215 → 0.114 %); the stress-fit K moves by 2.33 % on [1.5, 3] t_c (1.553 → 1.652 % from
