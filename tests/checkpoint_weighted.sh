@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Resume a crack run whose solver holds state derived from the mesh:
-#   checkpoint_weighted.sh TSPH_ENGINE CASES_DIR [weighted | tip_faces]
+#   checkpoint_weighted.sh TSPH_ENGINE CASES_DIR [weighted | tip_faces | stress_increment]
 # weighted (default): a weighted virtual set (virtual.cocircular = "both": Mesh::weight,
 #   checkpointed as virtual.weight); without the weights restored the virtual volumes would
 #   double on resume and every field after it would differ.
 # tip_faces: [tip_faces], whose cells behind the tip are planned again from the restored mesh
 #   and the initial positions.
+# stress_increment: [tip_faces] and the tip filter on the stress's change over each step
+#   (tip_filter.stress_increment), which keeps the stress at each step's start.
 # Runs the crack half model with --checkpoint-every, then resumes a copy of its output from the
 # last checkpoint (mid-run) and requires the resumed run's outputs (sif.csv, energy.csv, the .pvd
 # index and the last snapshot) to equal the first run's byte for byte.
@@ -18,17 +20,23 @@ trap 'rm -rf "$tmp"' EXIT INT TERM
 case $mode in
   weighted) sets=(--set 'virtual.cocircular="both"' --set output.snapshot_every=200) ;;
   tip_faces) sets=(--set 'tip_faces.ahead=[1.0, 0.0]' --set output.snapshot_every=200) ;;
-  *) echo "usage: $0 TSPH_ENGINE CASES_DIR [weighted | tip_faces]"; exit 2 ;;
+  stress_increment) sets=(--set 'tip_faces.ahead=[1.0, 0.0]' --set tip_filter.radius_spacings=3
+    --set 'tip_filter.fields="both"' --set tip_filter.stress_increment=true
+    --set output.snapshot_every=200) ;;
+  *) echo "usage: $0 TSPH_ENGINE CASES_DIR [weighted | tip_faces | stress_increment]"; exit 2 ;;
 esac
 "$engine" --threads 2 run "$scene" --out "$tmp/a" --checkpoint-every 150 "${sets[@]}" \
   >"$tmp/a.log" 2>&1 || { echo "FAIL: the first run failed"; cat "$tmp/a.log"; exit 1; }
 if [ "$mode" = weighted ]; then
   grep -q "32000 virtual" "$tmp/a.log" ||
     { echo "FAIL: not the both-diagonals virtual set"; cat "$tmp/a.log"; exit 1; }
-else  # the rule was on: the mode at 10 t_c is 0.056 with it, 0.118 without
+else  # the treatment was on: the mode at 10 t_c is 0.056 with tip faces, 0.041 with the
+  # stress-increment filter as well, 0.118 untreated
+  limit=0.08
+  [ "$mode" = stress_increment ] && limit=0.05
   alt=$(sed -n 's/.*"tip_alt_stress_final": \([0-9.e+-]*\).*/\1/p' "$tmp/a/summary.json")
-  awk -v a="$alt" 'BEGIN { exit !(a != "" && a < 0.08) }' ||
-    { echo "FAIL: tip_faces not in effect (tip_alt_stress_final '$alt')"; exit 1; }
+  awk -v a="$alt" -v l="$limit" 'BEGIN { exit !(a != "" && a < l) }' ||
+    { echo "FAIL: $mode not in effect (tip_alt_stress_final '$alt', expected < $limit)"; exit 1; }
 fi
 cp -r "$tmp/a" "$tmp/b"
 rm "$tmp/b/summary.json"

@@ -249,6 +249,33 @@ TEST(TipMode, TipFacesStopTheModeGrowing) {
   EXPECT_LT(dk, 0.03);
 }
 
+// [tip_faces] with the tip filter on both fields, the stress filtered by its change over each
+// step (stress_increment): what the filter takes from the stress is taken once, where filtering
+// the stress itself every step flattens the singular profile (K 35 % off, "velocity + stress"
+// in docs/stability/tip_mode.md).
+const std::vector<std::string> FACES_INCREMENT = {
+    "tip_faces.ahead=[1.0, 0.0]", "tip_filter.radius_spacings=3", "tip_filter.fields=\"both\"",
+    "tip_filter.stress_increment=true"};
+
+TEST(TipMode, StressIncrementFilterHoldsTheModeBelowFivePercent) {
+  // Measured: alternating σ_yy 0.0289 / 0.0409 at 3 / 10 t_c, over K_J 0.0269 / 0.0377 (both
+  // below issue 6's 0.05; untreated 0.1181 and 0.1084 at 10 t_c); K_J 0.068 % from 2 × Freund
+  // (untreated 0.215 %). The cost: the stress-fit K moves by 3.25 % on [1.5, 3] t_c (the issue
+  // allows 1 %; it halves with the spacing, docs/stability/tip_mode.md), 2.98 % from Freund.
+  const CrackRun base = run_crack({}), inc = run_crack(FACES_INCREMENT);
+  const double dk = max_change(inc, base, &CrackRun::k);
+  std::printf(
+      "tip faces + stress-increment filter: alt stress at 3 / 10 t_c %.4f / %.4f, over K_J %.4f "
+      "/ %.4f; K change %.2f %%; Freund error K %.3f %%, K_J %.3f %% (untreated %.3f %%)\n",
+      inc.at(inc.alt_stress, 3), inc.at(inc.alt_stress, 10), inc.at(inc.alt_stress_kj, 3),
+      inc.at(inc.alt_stress_kj, 10), 100 * dk, freund_error(inc, &CrackRun::k),
+      freund_error(inc, &CrackRun::k_j), freund_error(base, &CrackRun::k_j));
+  EXPECT_LT(inc.at(inc.alt_stress, 10), 0.05);
+  EXPECT_LT(inc.at(inc.alt_stress_kj, 10), 0.05);
+  EXPECT_LT(freund_error(inc, &CrackRun::k_j), 0.5 * freund_error(base, &CrackRun::k_j));
+  EXPECT_LT(dk, 0.05) << "the singular profile is being filtered, not only its change";
+}
+
 TEST(TipMode, TipFacesKeysAreChecked) {
   const std::string half = scene_path("crack_half_10tc");
   EXPECT_FALSE(tsph::load_scene(half).tip_faces.enabled) << "off unless the scene asks";
@@ -286,16 +313,15 @@ TEST(TipMode, TipFacesKeysAreChecked) {
 
 TEST(TipMode, DISABLED_TargetFivePercent) {
   // Issue 6's target, left failing on purpose: measured 0.0966 with the velocity filter, 0.0560
-  // with [tip_faces] (K moved 2.33 %), 0.0545 with both (K 1.32 %); docs/stability/tip_mode.md.
+  // with [tip_faces] (K moved 2.33 %), 0.0545 with both (K 1.32 %), 0.0409 with the stress-
+  // increment filter as well (K 3.25 %); docs/stability/tip_mode.md.
   const CrackRun filt = run_crack(FILTER);
   EXPECT_LT(filt.at(filt.alt_stress, 10), 0.05);
 }
 
-TEST(TipMode, FilteredRunIsTheSameBitsOnEveryBackend) {
+void expect_same_bits_on_every_backend(const std::vector<std::string>& sets) {
   // Gather, not scatter: Serial and OpenMP (any thread count) agree bit for bit.
-  const auto scene =
-      tsph::load_scene(scene_path("crack_half_10tc"),
-                       {"tip_filter.radius_spacings=3", "tip_filter.fields=\"both\""});
+  const auto scene = tsph::load_scene(scene_path("crack_half_10tc"), sets);
   const auto init = tsph::build_initial_state(scene);
   const double dt = tsph::scene_dt(scene, init.min_spacing);
   auto fields = [](const auto& solver) {
@@ -325,6 +351,17 @@ TEST(TipMode, FilteredRunIsTheSameBitsOnEveryBackend) {
 #endif
 }
 
+TEST(TipMode, FilteredRunIsTheSameBitsOnEveryBackend) {
+  expect_same_bits_on_every_backend(
+      {"tip_filter.radius_spacings=3", "tip_filter.fields=\"both\""});
+}
+
+TEST(TipMode, StressIncrementFilterIsTheSameBitsOnEveryBackend) {
+  expect_same_bits_on_every_backend(
+      {"tip_filter.radius_spacings=3", "tip_filter.fields=\"both\"",
+       "tip_filter.stress_increment=true"});
+}
+
 TEST(TipMode, SceneKeysAreChecked) {
   const std::string path = scene_path("crack_half_10tc");
   const auto s = tsph::load_scene(path, {"tip_filter.every=2"});
@@ -347,6 +384,22 @@ TEST(TipMode, SceneKeysAreChecked) {
       ADD_FAILURE() << bad << " was accepted";
     } catch (const tsph::SceneError& e) {
       EXPECT_EQ(e.key, key) << bad << ": " << e.what();
+    }
+  }
+  EXPECT_FALSE(s.tip_filter.stress_increment);
+  EXPECT_TRUE(
+      tsph::load_scene(path, {"tip_filter.fields=\"stress\"", "tip_filter.stress_increment=true"})
+          .tip_filter.stress_increment);
+  // The stress's change needs the stress filtered, and every step's change.
+  for (const auto& bad : std::vector<std::vector<std::string>>{
+           {"tip_filter.stress_increment=true"},
+           {"tip_filter.fields=\"both\"", "tip_filter.stress_increment=true", "tip_filter.every=2"},
+           {"tip_filter.fields=\"both\"", "tip_filter.stress_increment=1"}}) {
+    try {
+      tsph::load_scene(path, bad);
+      ADD_FAILURE() << bad.back() << " was accepted";
+    } catch (const tsph::SceneError& e) {
+      EXPECT_EQ(e.key, "tip_filter.stress_increment") << bad.back() << ": " << e.what();
     }
   }
 }

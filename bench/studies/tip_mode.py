@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Crack-tip mode study (method.md §9, issue 6): `bench/studies/tip_mode.py` (env TSPH_BUILD,
-output docs/stability/tip_mode.{csv,png}, tip_mode_refinement.csv; seven 10 t_c runs and nine
-under refinement, about 3 min on 2 cores).
+output docs/stability/tip_mode.{csv,png}, tip_mode_refinement.csv; eight 10 t_c runs and twelve
+under refinement, about 4 min on 2 cores).
 
 Runs the Mode-I half model to 10 t_c (cases/stability/crack_half_10tc.toml) untreated and with
 the tip treatments named in RUNS (filters, [tip_faces]), and from their own output:
@@ -11,8 +11,8 @@ the tip treatments named in RUNS (filters, [tip_faces]), and from their own outp
   against 2 × Freund (summary.json) → printed table;
 - the high-pass σ_yy − ½(left + right neighbour) near the tip at 10 t_c (the last snapshot):
   where the mode lives → tip_mode.png (right);
-- the mode under refinement (REFINE: 0.05, 0.025, 0.0125 m; untreated, filtered, tip faces) →
-  tip_mode_refinement.csv and a second printed table.
+- the mode under refinement (REFINE: 0.05, 0.025, 0.0125 m; untreated, filtered, tip faces, tip
+  faces + stress-increment filter) → tip_mode_refinement.csv and a second printed table.
 Needs /usr/bin/python3 with numpy, matplotlib and VTK (python3-vtk9).
 """
 import csv
@@ -36,6 +36,9 @@ OUT = os.path.join(ROOT, "docs", "stability")
 SCENE = os.path.join(ROOT, "cases", "stability", "crack_half_10tc.toml")
 TIP, DX = (5.0, 0.0), 0.05
 
+# [tip_faces] with the filter on both fields, the stress by its change over each step.
+FACES_INCREMENT = ["tip_faces.ahead=[1.0, 0.0]", "tip_filter.radius_spacings=3",
+                   'tip_filter.fields="both"', "tip_filter.stress_increment=true"]
 RUNS = {
     "untreated": [],
     "velocity filter R=3Δx": ["tip_filter.radius_spacings=3"],
@@ -44,13 +47,16 @@ RUNS = {
     "both diagonals, no filter": ['virtual.cocircular="both"'],
     "tip faces": ["tip_faces.ahead=[1.0, 0.0]"],
     "tip faces + velocity filter R=3Δx": ["tip_faces.ahead=[1.0, 0.0]", "tip_filter.radius_spacings=3"],
+    "tip faces + velocity and stress-increment filter R=3Δx": FACES_INCREMENT,
 }
 # Refinement: the scene at 0.05, 0.025 and 0.0125 m, untreated, with the R = 3Δx velocity filter
-# (its radius is in spacings, the mode's fit windows too) and with [tip_faces]
-# → tip_mode_refinement.csv.
+# (its radius is in spacings, the mode's fit windows too), with [tip_faces] and with [tip_faces]
+# + the stress-increment filter → tip_mode_refinement.csv (ΔK against the untreated run at the
+# same spacing).
 REFINE = {0.05: "[201, 41]", 0.025: "[401, 81]", 0.0125: "[801, 161]"}
 REFINE_RUNS = {"untreated": [], "velocity filter R=3Δx": ["tip_filter.radius_spacings=3"],
-               "tip faces": ["tip_faces.ahead=[1.0, 0.0]"]}
+               "tip faces": ["tip_faces.ahead=[1.0, 0.0]"],
+               "tip faces + velocity and stress-increment filter R=3Δx": FACES_INCREMENT}
 
 
 def read_vtp(path):
@@ -98,6 +104,7 @@ def refinement(tmp):
     """The mode under refinement (no snapshots): one row per spacing and treatment."""
     rows = []
     for dx, count in REFINE.items():
+        base = None
         for name, sets in REFINE_RUNS.items():
             out = os.path.join(tmp, f"refine_{dx}_{len(rows)}")
             s, summary = run_engine(out, [f"particles.count={count}", "output.snapshot_every=0"]
@@ -106,6 +113,10 @@ def refinement(tmp):
 
             def at(key, t):
                 return s[key][np.argmin(np.abs(s["t_over_tc"] - t))]
+
+            base = s if base is None else base  # REFINE_RUNS starts with the untreated run
+            w = (base["t_over_tc"] >= 1.5) & (base["t_over_tc"] <= 3.0)
+            dk = 100 * np.max(np.abs(s["K_normalised"][w] / base["K_normalised"][w] - 1))
 
             rows.append(dict(spacing_m=dx, run=name, alt_stress_3tc=at("tip_alt_stress", 3),
                              alt_stress_10tc=at("tip_alt_stress", 10),
@@ -116,6 +127,7 @@ def refinement(tmp):
                              near_tip_stress_10tc=at("near_tip_stress_normalised", 10),
                              amplitude_over_sigma0_10tc=at("tip_alt_stress", 10)
                              * at("near_tip_stress_normalised", 10),
+                             max_change_K_percent=dk,
                              error_K_percent=e["K_normalised"],
                              error_K_J_percent=e["K_J_normalised"]))
     with open(os.path.join(OUT, "tip_mode_refinement.csv"), "w", newline="") as f:
@@ -123,13 +135,15 @@ def refinement(tmp):
         wr.writeheader()
         wr.writerows(rows)
     print("\n| spacing | run | alt σ_yy 3 / 10 t_c | over K_J 3 / 10 t_c | alt opening 3 / 10 t_c | "
-          "σ_near/σ0 at 10 t_c | amplitude / σ0 at 10 t_c | error vs 2×Freund K / K_J |")
-    print("|---|---|---|---|---|---|---|---|")
+          "σ_near/σ0 at 10 t_c | amplitude / σ0 at 10 t_c | max ΔK on [1.5, 3] t_c | "
+          "error vs 2×Freund K / K_J |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['spacing_m']} m | {r['run']} | {r['alt_stress_3tc']:.4f} / "
               f"{r['alt_stress_10tc']:.4f} | {r['alt_stress_kj_3tc']:.4f} / "
               f"{r['alt_stress_kj_10tc']:.4f} | {r['alt_opening_3tc']:.3f} / {r['alt_opening_10tc']:.3f} | "
               f"{r['near_tip_stress_10tc']:.2f} | {r['amplitude_over_sigma0_10tc']:.3f} | "
+              f"{r['max_change_K_percent']:.2f} % | "
               f"{r['error_K_percent']:.3f} % / {r['error_K_J_percent']:.3f} % |")
 
 

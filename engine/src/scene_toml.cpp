@@ -820,7 +820,8 @@ TipFilterOptions parse_tip_filter(const TableReader& root, int dim,
   TipFilterOptions o;
   if (!root.has("tip_filter")) return o;
   const TableReader r(root.context(), root.subtable("tip_filter"), "tip_filter",
-                      {"tip_m", "radius_spacings", "every", "strength", "fields"});
+                      {"tip_m", "radius_spacings", "every", "strength", "fields",
+                       "stress_increment"});
   if (dim != 2) r.fail("radius_spacings", "the tip filter needs a 2D (rectangle) scene");
   o.enabled = true;
   if (r.has("tip_m")) {
@@ -850,6 +851,12 @@ TipFilterOptions parse_tip_filter(const TableReader& root, int dim,
   } else {
     r.fail("fields", "must be \"velocity\", \"stress\" or \"both\", got " + quoted(fields));
   }
+  o.stress_increment = r.boolean("stress_increment", false);
+  if (o.stress_increment && !o.stress)
+    r.fail("stress_increment", "filters the stress's change: set fields = \"stress\" or \"both\"");
+  if (o.stress_increment && o.every != 1)
+    r.fail("stress_increment",
+           "filters each step's change: needs every = 1, got every = " + std::to_string(o.every));
   return o;
 }
 

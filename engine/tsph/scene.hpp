@@ -131,6 +131,12 @@
 //   every = 1                                 [1] steps between applications
 //   strength = 1.0                            [1] α at the tip, in (0, 1]
 //   fields = "velocity"                       ["velocity"] "velocity", "stress" or "both"
+//   stress_increment = false                  [false] filter the stress's change over each step
+//                                             (σ ← σ + α(Δ̃σ − Δσ), Δσ = σ − σ at the step's
+//                                             start), not the stress itself: what the filter
+//                                             takes out is taken once, where filtering σ every
+//                                             step smooths the singular profile again and again.
+//                                             Needs fields = "stress" or "both" and every = 1
 //
 //   [tip_faces]                               [none] the traction-free crack faces reach the
 //                                             tip (method.md §9, the tip mode): in step 1 a cell
@@ -314,6 +320,7 @@ struct TipFilterOptions {
   int every = 1;
   double strength = 1;
   bool velocity = true, stress = false;
+  bool stress_increment = false;  // filter the stress's change over each step (every = 1)
 };
 
 /// The crack faces reaching the tip in step 1 (method.md §9); see the doc comment above.

@@ -129,6 +129,8 @@ class Solver {
     Kokkos::Profiling::pushRegion("tsph::step");
     // Times as products, not running sums, so a switch at k·Δt lands on step k (§5.8).
     const double t_half = t0_ + (double(step_) + 0.5) * dt_, t_full = t0_ + double(step_ + 1) * dt_;
+    if (tip_filter_.enabled() && tip_filter_.stress_increment)
+      tip_filter_.remember(exec_, real_.stresses());
     update_prescribed(t_half, t_full);
     update_edge_frames();
     step1();
@@ -786,7 +788,7 @@ class Solver {
     };
     tip_filter_ = TipFilter<Dim, Scalar, Mem>::plan(
         o.tips, o.radius_spacings * scene.min_spacing(), o.strength, o.every, o.velocity,
-        o.stress, init.x, init.y, virt_.size(), keep_bits);
+        o.stress, o.stress_increment, init.x, init.y, virt_.size(), keep_bits);
   }
 
   /// [tip_faces]: each tip's real particle (the nearest to tip_m, within half a spacing) and the

@@ -9,6 +9,11 @@
 // keeps linear fields. The update f_I ← f_I + α_I (f̃_I − f_I) with α_I = strength·½(1 + cos πr/R)
 // fades to nothing at the filter radius R. Components a boundary prescribes are left alone.
 //
+// Stress increment (stress_increment): the stress is filtered by its change over the step,
+// Δσ = σ − σ_start with σ_start the stress at the step's start: σ ← σ + α(Δ̃σ − Δσ). Filtering σ
+// itself every step smooths what is already there again and again (the singular profile at the
+// tip diffuses); filtering the change takes out each step's period-2Δx part once.
+//
 // Gather, not scatter: one pass writes the cell averages, a second reads only those and writes
 // each target's own fields, so the result is the same bits on any number of threads.
 #include <Kokkos_Core.hpp>
@@ -38,6 +43,8 @@ struct TipFilter {
   Kokkos::View<Scalar**, MemorySpace> cell_mean;  // per virtual cell and field
   int every = 0;                                  // 0: off
   int first_field = 0, last_field = 0;            // the filtered fields [first, last)
+  bool stress_increment = false;                  // filter the stress's change over the step
+  Kokkos::Array<Kokkos::View<Scalar*, MemorySpace>, NS> start;  // σ at the step's start
 
   bool enabled() const { return every > 0 && target.extent(0) > 0; }
 
@@ -46,8 +53,9 @@ struct TipFilter {
   template <class KeepBits>
   static TipFilter plan(const std::vector<std::array<double, 2>>& tips, double radius,
                         double strength, int every, bool velocity, bool stress,
-                        const std::vector<double>& x, const std::vector<double>& y,
-                        std::size_t n_cells, const KeepBits& keep_bits) {
+                        bool stress_increment, const std::vector<double>& x,
+                        const std::vector<double>& y, std::size_t n_cells,
+                        const KeepBits& keep_bits) {
     TipFilter f;
     std::vector<int> idx;
     std::vector<Scalar> a;
@@ -81,7 +89,31 @@ struct TipFilter {
     f.every = every;
     f.first_field = velocity ? 0 : Dim;
     f.last_field = stress ? FIELDS : Dim;
+    f.stress_increment = stress && stress_increment;
     return f;
+  }
+
+  using Fields = Kokkos::View<Scalar*, MemorySpace>;
+
+  /// The filtered quantity of field f at particle j: the velocity, the stress or its change.
+  KOKKOS_INLINE_FUNCTION static Scalar value(const Kokkos::Array<Fields, Dim>& v,
+                                             const Kokkos::Array<Fields, NS>& s,
+                                             const Kokkos::Array<Fields, NS>& s0, bool inc, int f,
+                                             int j) {
+    if (f < Dim) return v[f](j);
+    return inc ? s[f - Dim](j) - s0[f - Dim](j) : s[f - Dim](j);
+  }
+
+  /// Stress increment: keeps the real stresses `s` at the step's start (all particles: the cell
+  /// averages read the neighbours' change too).
+  template <class ExecSpace>
+  void remember(const ExecSpace& exec,
+                const Kokkos::Array<Kokkos::View<Scalar*, MemorySpace>, NS>& s) {
+    for (int c = 0; c < NS; ++c) {
+      if (start[c].extent(0) != s[c].extent(0))
+        start[c] = Kokkos::View<Scalar*, MemorySpace>("tsph::tip_filter::start", s[c].extent(0));
+      Kokkos::deep_copy(exec, start[c], s[c]);
+    }
   }
 
   /// One application to the real fields `v`, `s`, with the virtual cells `cells` and the step-2
@@ -94,6 +126,8 @@ struct TipFilter {
     constexpr int CORNERS = Dim + 1;
     const auto mean = cell_mean;
     const int f0 = first_field, f1 = last_field;
+    const bool inc = stress_increment;
+    const auto s0 = start;
     Kokkos::parallel_for(
         "tsph::tip_filter::cell_mean", Kokkos::RangePolicy<ExecSpace>(exec, 0, mean.extent(0)),
         KOKKOS_LAMBDA(const int c) {
@@ -101,7 +135,7 @@ struct TipFilter {
             Scalar m = 0;
             for (int q = 0; q < CORNERS; ++q) {
               const int j = cells(c, q);
-              m += f < Dim ? v[f](j) : s[f - Dim](j);
+              m += value(v, s, s0, inc, f, j);
             }
             mean(c, f) = m / CORNERS;
           }
@@ -120,8 +154,8 @@ struct TipFilter {
             if (kp(k) & (1 << f)) continue;
             Scalar low = 0;
             for (std::int64_t p = off(i); p < off(i + 1); ++p) low += wa(p) * mean(nb(p), f);
-            const Scalar old = f < Dim ? v[f](i) : s[f - Dim](i);
-            const Scalar now = old + al(k) * (low - old);
+            const Scalar now =
+                (f < Dim ? v[f](i) : s[f - Dim](i)) + al(k) * (low - value(v, s, s0, inc, f, i));
             if (f < Dim)
               v[f](i) = now;
             else
