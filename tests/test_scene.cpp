@@ -466,6 +466,17 @@ TEST(Scene, SpaceFunctions) {
   const SpaceFunction g = parse_scene(plate, NAME).initial[int(Component::VelocityX)];
   EXPECT_EQ(g.vector, (std::array<double, 2>{1, 2}));
   EXPECT_EQ(g.phase, 3);
+
+  // quadratic: c0 + cx x + cy y + cxx x² + cxy xy + cyy y² (1D: c0 + cx x + cxx x²).
+  const auto q1 = initial(MINIMAL_1D, "stress_xx = { quadratic = [1, -2, 3] }");
+  const SpaceFunction& h = q1[int(Component::StressXX)];
+  EXPECT_EQ(h.kind, SpaceFunction::Kind::Quadratic);
+  EXPECT_DOUBLE_EQ(h(2.0, 0), 1 - 4 + 12);
+  const std::string quad = replaced(PLATE_2D, "[initial]\n",
+                                    "[initial]\nstress_xx = { quadratic = [1, 2, 3, 4, 5, 6] }\n");
+  const SpaceFunction k = parse_scene(quad, NAME).initial[int(Component::StressXX)];
+  EXPECT_EQ(k.kind, SpaceFunction::Kind::Quadratic);
+  EXPECT_DOUBLE_EQ(k(2.0, -1.0), 1 + 2 * 2 + 3 * -1 + 4 * 4 + 5 * -2 + 6 * 1);
 }
 
 TEST(Scene, VibratingBarReference) {
@@ -714,6 +725,10 @@ TEST(SceneErrors, ArrayLengthDoesNotMatchDimension) {
                "initial.velocity_y.wavenumber_rad_m", "wavenumber", "2 entries");
   expect_error(replaced(BAR_1D, "linear = [1.0, 2.0]", "linear = [1.0, 2.0, 3.0]"),
                "initial.stress_xx.linear", "linear", "[c0, cx]");
+  expect_error(replaced(BAR_1D, "linear = [1.0, 2.0]", "quadratic = [1.0, 2.0]"),
+               "initial.stress_xx.quadratic", "quadratic", "[c0, cx, cxx]");
+  expect_error(replaced(BAR_1D, "linear = [1.0, 2.0]", "linear = [1.0, 2.0], quadratic = [1, 2, 3]"),
+               "initial.stress_xx", "linear", "more than one");
   expect_error(replaced(BAR_1D, "box_m = [1.4, 1.5]", "box_m = [1.4, 0, 1.5, 0]"),
                "boundary[1].where.box_m", "box_m", "[x0, x1]");
   expect_error(replaced(PLATE_2D, "[9.0, -2.0, 10.0, -1.0]", "[9.0, 10.0]"),

@@ -218,6 +218,10 @@ to (ΩR/c)², that shrinks under refinement (order {orders_m[0]:.1f}–{orders_m
 not accelerate there over four revolutions, but it is growth, so the issue's "no growth of
 particle disorder" is not met; `SpinningDisk.DISABLED_OneRevolution` stays disabled. With
 smaller time steps (rings 5: C ≤ 0.5) the rotating disk is not stable over long runs.
+
+Ring by ring ([disk_rings.md](disk_rings.md), `./tsph study disk-rings`): the drift is the rim
+moving out and the ring inside it moving in, without the stress responding; the separation is
+made per unit time (converged in Δt) and in the steady rotating state, not by the sudden start.
 """
     with open(os.path.join(a.out, "disk_drift.md"), "w") as f:
         f.write(md)

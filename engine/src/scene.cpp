@@ -59,6 +59,9 @@ double SpaceFunction::operator()(double x, double y) const {
       return value * std::sin(vector[0] * x + vector[1] * y + phase);
     case Kind::Linear:
       return value + vector[0] * x + vector[1] * y;
+    case Kind::Quadratic:
+      return value + vector[0] * x + vector[1] * y + second[0] * x * x + second[1] * x * y +
+             second[2] * y * y;
   }
   return 0;
 }

@@ -333,10 +333,10 @@ TimeFunction parse_time_function(const Context& c, const toml::node& n, const st
 SpaceFunction parse_space_function(const Context& c, const toml::node& n, const std::string& key,
                                    int dim) {
   const std::string FORMS =
-      dim == 1 ? "a number, { sine = A, wavenumber_rad_m = [kx], phase_rad = 0 } or "
-                 "{ linear = [c0, cx] }"
-               : "a number, { sine = A, wavenumber_rad_m = [kx, ky], phase_rad = 0 } or "
-                 "{ linear = [c0, cx, cy] }";
+      dim == 1 ? "a number, { sine = A, wavenumber_rad_m = [kx], phase_rad = 0 }, "
+                 "{ linear = [c0, cx] } or { quadratic = [c0, cx, cxx] }"
+               : "a number, { sine = A, wavenumber_rad_m = [kx, ky], phase_rad = 0 }, "
+                 "{ linear = [c0, cx, cy] } or { quadratic = [c0, cx, cy, cxx, cxy, cyy] }";
   SpaceFunction f;
   if (n.is_number()) {
     f.value = to_number(c, n, key);
@@ -344,15 +344,17 @@ SpaceFunction parse_space_function(const Context& c, const toml::node& n, const 
   }
   const toml::table* t = n.as_table();
   if (!t) c.fail(&n, key, "must be " + FORMS + ", got a " + type_name(n));
-  const TableReader any(c, *t, key, {"sine", "wavenumber_rad_m", "phase_rad", "linear"});
-  if (any.only_one_of({"sine", "linear"}, FORMS, n) == "sine") {
+  const TableReader any(c, *t, key,
+                        {"sine", "wavenumber_rad_m", "phase_rad", "linear", "quadratic"});
+  const std::string form = any.only_one_of({"sine", "linear", "quadratic"}, FORMS, n);
+  if (form == "sine") {
     const TableReader r(c, *t, key, {"sine", "wavenumber_rad_m", "phase_rad"});
     f.kind = SpaceFunction::Kind::Sine;
     f.value = r.number("sine");
     const auto k = r.numbers("wavenumber_rad_m", dim, per_axis(dim));
     std::copy(k.begin(), k.end(), f.vector.begin());
     f.phase = r.number("phase_rad", 0.0);
-  } else {
+  } else if (form == "linear") {
     const TableReader r(c, *t, key, {"linear"});
     f.kind = SpaceFunction::Kind::Linear;
     const auto coef = r.numbers("linear", dim + 1,
@@ -360,6 +362,20 @@ SpaceFunction parse_space_function(const Context& c, const toml::node& n, const 
                                          : " ([c0, cx, cy] for a \"rectangle\" scene)");
     f.value = coef[0];
     std::copy(coef.begin() + 1, coef.end(), f.vector.begin());
+  } else if (form == "quadratic") {
+    const TableReader r(c, *t, key, {"quadratic"});
+    f.kind = SpaceFunction::Kind::Quadratic;
+    const auto coef = r.numbers("quadratic", dim == 1 ? 3 : 6,
+                                dim == 1 ? " ([c0, cx, cxx] for a \"line\" scene)"
+                                         : " ([c0, cx, cy, cxx, cxy, cyy] for a 2D scene)");
+    f.value = coef[0];
+    f.vector[0] = coef[1];
+    if (dim == 1) {
+      f.second[0] = coef[2];
+    } else {
+      f.vector[1] = coef[2];
+      std::copy(coef.begin() + 3, coef.end(), f.second.begin());
+    }
   }
   return f;
 }

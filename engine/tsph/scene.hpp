@@ -57,6 +57,9 @@
 //     a number (constant),
 //     { sine = A, wavenumber_rad_m = [kx(, ky)], phase_rad = 0 }   A sin(k·x + phase)
 //     { linear = [c0, cx(, cy)] }                                   c0 + cx x + cy y
+//     { quadratic = [c0, cx, cy, cxx, cxy, cyy] }   c0 + cx x + cy y + cxx x² + cxy xy + cyy y²
+//                                             (1D: [c0, cx, cxx]); e.g. a disk's steady
+//                                             centrifugal stress
 //
 //   [[boundary]]                              boundary groups (Dirichlet, method.md §5)
 //   name = "left"
@@ -244,10 +247,11 @@ struct TimeFunction {
 
 /// Spatial function of an initial field.
 struct SpaceFunction {
-  enum class Kind { Constant, Sine, Linear };
+  enum class Kind { Constant, Sine, Linear, Quadratic };
   Kind kind = Kind::Constant;
-  double value = 0;                       // Constant: value; Sine: amplitude; Linear: c0
-  std::array<double, 2> vector{0, 0};     // Sine: wavenumber; Linear: (cx, cy)
+  double value = 0;                       // Constant: value; Sine: amplitude; Linear, Quadratic: c0
+  std::array<double, 2> vector{0, 0};     // Sine: wavenumber; Linear, Quadratic: (cx, cy)
+  std::array<double, 3> second{0, 0, 0};  // Quadratic: (cxx, cxy, cyy)
   double phase = 0;                       // Sine
   double operator()(double x, double y) const;
 };

@@ -1,0 +1,255 @@
+#!/usr/bin/env python3
+"""Where the spinning disk's disorder lives: `./tsph study disk-rings [--out DIR]` (env TSPH_BUILD;
+about 2 min on 2 cores).
+
+disk_drift.py measures the disorder as one number (the non-affine D²_min). This study looks at
+the particles ring by ring. It runs cases/stability/spinning_disk.toml at rings = 5 (Δx = 0.2 m)
+with the engine ($TSPH_BUILD/engine/tsph-engine) and snapshots, and from each snapshot computes,
+per ring of the initial layout:
+
+- the radial drift: the mean over the ring of r − r0 (r about the particles' centroid, so the
+  whole body's translation does not count), less the best uniform expansion e·r0 fitted over all
+  particles (an affine map, which does not count either) — in µm;
+- the mean σ_rr and σ_θθ (about the centroid) — in kPa, against the steady centrifugal solution
+  of a plane-stress disk, σ_rr = (3+ν)/8 ρΩ²(R² − r²), σ_θθ = ρΩ²((3+ν)R² − (1+3ν)r²)/8.
+
+Runs: one revolution at the scene's C = 0.8 (a snapshot every eighth of a revolution), and an
+eighth of a revolution at C = 0.8, 0.4 and 0.2 (is the drift made per step, or per unit time?).
+
+Writes DIR (default docs/stability/): disk_rings.csv (one row per run, snapshot and ring) and
+disk_rings.md (its tables, all computed here).
+"""
+import argparse
+import csv
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BUILD = os.environ.get("TSPH_BUILD", os.path.join(ROOT, "build", "openmp"))
+ENGINE = os.path.join(BUILD, "engine", "tsph-engine")
+SCENE = os.path.join(ROOT, "cases", "stability", "spinning_disk.toml")
+RINGS, OMEGA, R, RHO, NU, E = 5, 10.0, 1.0, 8000.0, 0.3, 210e9  # as in the scene
+REV = 2 * math.pi / OMEGA
+
+
+def read_vtp(path):
+    import vtk
+    from vtk.util.numpy_support import vtk_to_numpy
+    r = vtk.vtkXMLPolyDataReader()
+    r.SetFileName(path)
+    r.Update()
+    o = r.GetOutput()
+    pd = o.GetPointData()
+    field = {n: vtk_to_numpy(pd.GetArray(n)).astype(float)
+             for n in ("stress_xx", "stress_yy", "stress_xy")}
+    return vtk_to_numpy(o.GetPoints().GetData())[:, :2].astype(float), field
+
+
+def steady_sets():
+    """--set overrides for the steady centrifugal stress of the scene's disk as the initial
+    stress (Cartesian components of σ_rr, σ_θθ: quadratic in x, y)."""
+    w = RHO * OMEGA ** 2 / 8
+    a, b = (3 + NU) * w, (1 + 3 * NU) * w
+    return ["--set", f"initial.stress_xx={{ quadratic = [{a * R * R!r}, 0.0, 0.0, {-a!r}, 0.0, {-b!r}] }}",
+            "--set", f"initial.stress_yy={{ quadratic = [{a * R * R!r}, 0.0, 0.0, {-b!r}, 0.0, {-a!r}] }}",
+            "--set", f"initial.stress_xy={{ quadratic = [0.0, 0.0, 0.0, 0.0, {-2 * (1 - NU) * w!r}, 0.0] }}"]
+
+
+def run(out, courant, revolutions, snapshots, sets=()):
+    """The scene at rings 5 with `snapshots` snapshots over `revolutions`; returns the step."""
+    probe = subprocess.run([ENGINE, "run", SCENE, "--out", out + "_probe", "--set",
+                            f"particles.rings={RINGS}", "--set", f"time.courant={courant}",
+                            "--set", "time.end_s=1e-9", "--set", "output.progress=false"],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    if probe.returncode != 0:
+        sys.exit(f"disk_rings study: the engine failed:\n{probe.stdout}")
+    with open(os.path.join(out + "_probe", "summary.json")) as f:
+        import json
+        dt = json.load(f)["dt_s"]
+    steps = int(round(revolutions * REV / dt))
+    every = max(1, steps // snapshots)
+    cmd = [ENGINE, "run", SCENE, "--out", out, "--set", f"particles.rings={RINGS}",
+           "--set", f"time.courant={courant}", "--set", f"time.end_s={steps * dt!r}",
+           "--set", f"output.snapshot_every={every}", "--set", "output.progress=false"] + list(sets)
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                       env=dict(os.environ, OMP_PROC_BIND="false"))
+    if p.returncode != 0:
+        sys.exit(f"disk_rings study: {' '.join(cmd)} exited with {p.returncode}:\n{p.stdout}")
+    return dt
+
+
+def rings_of(out):
+    """Per snapshot (after the first): step and per ring (drift µm, σ_rr, σ_θθ kPa)."""
+    snaps = sorted(f for f in os.listdir(os.path.join(out, "snapshots")) if f.endswith(".vtp"))
+    p0, _ = read_vtp(os.path.join(out, "snapshots", snaps[0]))
+    q0 = p0 - p0.mean(0)
+    r0 = np.hypot(q0[:, 0], q0[:, 1])
+    ring = np.rint(r0 / (R / RINGS)).astype(int)
+    rows = []
+    for name in snaps[1:]:
+        p, s = read_vtp(os.path.join(out, "snapshots", name))
+        q = p - p.mean(0)
+        r = np.hypot(q[:, 0], q[:, 1])
+        e = np.sum((r - r0) * r0) / np.sum(r0 * r0)  # best uniform expansion
+        drift = r - r0 - e * r0
+        c, sn = q[:, 0] / np.maximum(r, 1e-300), q[:, 1] / np.maximum(r, 1e-300)
+        srr = s["stress_xx"] * c * c + s["stress_yy"] * sn * sn + 2 * s["stress_xy"] * c * sn
+        stt = s["stress_xx"] * sn * sn + s["stress_yy"] * c * c - 2 * s["stress_xy"] * c * sn
+        step = int(name.split("_")[1].split(".")[0])
+        per = {k: (1e6 * drift[ring == k].mean(), 1e-3 * srr[ring == k].mean(),
+                   1e-3 * stt[ring == k].mean()) for k in range(1, RINGS + 1)}
+        rows.append((step, e, per))
+    return rows
+
+
+def steady(r):
+    w = RHO * OMEGA ** 2
+    return (1e-3 * (3 + NU) / 8 * w * (R * R - r * r),
+            1e-3 * w * ((3 + NU) * R * R - (1 + 3 * NU) * r * r) / 8)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "stability"))
+    args = ap.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    tmp = tempfile.mkdtemp(prefix="tsph-disk-rings-")
+    csv_rows, md = [], []
+
+    # 1. One revolution at C = 0.8.
+    dt = run(os.path.join(tmp, "rev"), 0.8, 1.0, 8)
+    rev = rings_of(os.path.join(tmp, "rev"))
+    rev = [row for row in rev if row[0] % max(1, rev[0][0]) == 0]  # the eighths, not the last step
+    for step, e, per in rev:
+        for k, (d, srr, stt) in per.items():
+            csv_rows.append(dict(run="one revolution, C = 0.8", courant=0.8, step=step,
+                                 revolutions=f"{step * dt / REV:.4f}", ring=k,
+                                 uniform_expansion=f"{e:.6g}", radial_drift_um=f"{d:.6g}",
+                                 stress_rr_kPa=f"{srr:.6g}", stress_tt_kPa=f"{stt:.6g}"))
+    md.append("## Ring by ring, over one revolution (rings 5, C = 0.8)\n")
+    md.append("Radial drift of each ring (mean r − r0 about the centroid, less the best uniform "
+              "expansion e·r0), µm:\n")
+    md.append("| revolutions | uniform e | " + " | ".join(f"ring {k} (r0 = {k * R / RINGS:.1f} m)"
+                                                      for k in range(1, RINGS + 1)) + " |")
+    md.append("|---|---|" + "---|" * RINGS)
+    for step, e, per in rev:
+        md.append(f"| {step * dt / REV:.3f} | {e:.3g} | "
+                  + " | ".join(f"{per[k][0]:.2f}" for k in range(1, RINGS + 1)) + " |")
+    last_step, _, last = rev[-1]
+    sep = last[RINGS][0] - last[RINGS - 1][0]
+    half = [row for row in rev if abs(row[0] * dt / REV - 0.5) < 1e-3]
+    sep_half = half[0][2][RINGS][0] - half[0][2][RINGS - 1][0] if half else float("nan")
+    strain = 1e-6 * sep / (R / RINGS)
+    max_rr = max(abs(last[k][1] - steady(k * R / RINGS)[0]) for k in range(1, RINGS + 1))
+    max_tt_in = max(abs(last[k][2] - steady(k * R / RINGS)[1]) for k in range(1, RINGS))
+    md.append("")
+    md.append(f"The rim (ring {RINGS}) moves out and ring {RINGS - 1} moves in, steadily: the two "
+              f"separate by {sep_half:.1f} µm in half a revolution and {sep:.1f} µm in one "
+              f"({sep / sep_half:.2f} × as much: linear in time). As a strain across the "
+              f"{R / RINGS:.1f} m between them that is {strain:.2e}, which would take "
+              f"E·ε = {E * strain / 1e6:.0f} MPa of radial stress. The stresses stay at the "
+              f"centrifugal level instead (below: hundreds of kPa; σ_rr within "
+              f"{max_rr:.0f} kPa of the steady solution, σ_θθ within {max_tt_in:.0f} kPa inside "
+              f"the rim, the rim's hoop stress {last[RINGS][2] / steady(R)[1]:.2f} × the "
+              f"steady one). The particles drift apart without the stress seeing it. The "
+              f"uniform expansion, which D²_min does not count (it is affine), is of the same "
+              f"kind: e = {rev[-1][1]:.2e} after one revolution, which would take "
+              f"E·e = {E * rev[-1][1] / 1e6:.1f} MPa, against a steady centrifugal strain of "
+              f"about {(steady(0)[1] - NU * steady(0)[0]) * 1e3 / E:.1e} at the centre.\n")
+    md.append("Mean σ_rr / σ_θθ per ring (kPa) at the end, against the steady centrifugal "
+              "solution (plane stress):\n")
+    md.append("| ring | r0 (m) | σ_rr | steady σ_rr | σ_θθ | steady σ_θθ |")
+    md.append("|---|---|---|---|---|---|")
+    for k in range(1, RINGS + 1):
+        rr, tt = steady(k * R / RINGS)
+        md.append(f"| {k} | {k * R / RINGS:.1f} | {last[k][1]:.1f} | {rr:.1f} | {last[k][2]:.1f} "
+                  f"| {tt:.1f} |")
+    md.append("")
+
+    # 2. From the steady centrifugal stress instead of σ = 0.
+    run(os.path.join(tmp, "steady"), 0.8, 0.25, 2, steady_sets())
+    st = rings_of(os.path.join(tmp, "steady"))
+    quarter = [row for row in rev if abs(row[0] * dt / REV - 0.25) < 1e-3][0]
+    st_q = [row for row in st if row[0] == quarter[0]][0]
+    for step, e, per in st:
+        for k, (d, srr, stt) in per.items():
+            csv_rows.append(dict(run="quarter revolution from the steady stress, C = 0.8",
+                                 courant=0.8, step=step, revolutions=f"{step * dt / REV:.4f}",
+                                 ring=k, uniform_expansion=f"{e:.6g}", radial_drift_um=f"{d:.6g}",
+                                 stress_rr_kPa=f"{srr:.6g}", stress_tt_kPa=f"{stt:.6g}"))
+
+    def off_steady(per):
+        return max(abs(per[k][1] - steady(k * R / RINGS)[0]) for k in range(1, RINGS + 1))
+
+    md.append("## Not the sudden start\n")
+    md.append("The scene starts impulsively (σ = 0 with v = Ω × x), which sets the disk breathing. "
+              "Started instead from the steady centrifugal stress (`initial.stress_xx/yy/xy` as "
+              "`quadratic` functions: the closed form in the docstring of bench/studies/disk_rings.py), a quarter revolution:\n")
+    md.append("| start | uniform e | " + " | ".join(f"ring {k}" for k in range(1, RINGS + 1))
+              + f" | ring {RINGS} − ring {RINGS - 1} | largest ring-mean σ_rr off the steady one (kPa) |")
+    md.append("|---|---|" + "---|" * (RINGS + 2))
+    for name, (step, e, per) in (("σ = 0 (the scene)", quarter), ("steady centrifugal stress", st_q)):
+        md.append(f"| {name} | {e:.3g} | " + " | ".join(f"{per[k][0]:.2f}" for k in range(1, RINGS + 1))
+                  + f" | {per[RINGS][0] - per[RINGS - 1][0]:.2f} | {off_steady(per):.1f} |")
+    ratio = (st_q[2][RINGS][0] - st_q[2][RINGS - 1][0]) / (quarter[2][RINGS][0] - quarter[2][RINGS - 1][0])
+    md.append("")
+    md.append(f"The steady start removes most of the breathing (σ_rr off the steady solution by "
+              f"{off_steady(st_q[2]):.1f} kPa instead of {off_steady(quarter[2]):.1f}) but not the "
+              f"drift ({ratio:.2f} × the separation of the sudden start): the drift is made in the "
+              f"steady rotating state, not by the start; so is the uniform expansion "
+              f"({st_q[1]:.3g} against {quarter[1]:.3g}).\n")
+
+    # 3. An eighth of a revolution at three Courant numbers.
+    md.append("## Made per unit time, not per step\n")
+    md.append("An eighth of a revolution (rings 5) at three time steps: the separation of the rim "
+              "from the ring inside it (µm), and that of each ring:\n")
+    md.append("| C | steps | uniform e | " + " | ".join(f"ring {k}" for k in range(1, RINGS + 1))
+              + f" | ring {RINGS} − ring {RINGS - 1} |")
+    md.append("|---|---|---|" + "---|" * (RINGS + 1))
+    seps, es = [], []
+    for c in (0.8, 0.4, 0.2):
+        out = os.path.join(tmp, f"c{c}")
+        dtc = run(out, c, 0.125, 1)
+        rows = rings_of(out)
+        step, e, per = rows[-1]
+        s = per[RINGS][0] - per[RINGS - 1][0]
+        seps.append(s)
+        for k, (d, srr, stt) in per.items():
+            csv_rows.append(dict(run=f"eighth revolution, C = {c}", courant=c, step=step,
+                                 revolutions=f"{step * dtc / REV:.4f}", ring=k,
+                                 uniform_expansion=f"{e:.6g}", radial_drift_um=f"{d:.6g}",
+                                 stress_rr_kPa=f"{srr:.6g}", stress_tt_kPa=f"{stt:.6g}"))
+        es.append(e)
+        md.append(f"| {c} | {step} | {e:.3g} | "
+                  + " | ".join(f"{per[k][0]:.2f}" for k in range(1, RINGS + 1))
+                  + f" | {s:.2f} |")
+    md.append("")
+    md.append(f"Four times the steps give {seps[2] / seps[0]:.2f} × the separation of the rim "
+              f"from ring {RINGS - 1} (C = 0.4 → 0.2: {seps[2] / seps[1]:.3f} ×): it is made per "
+              f"unit time and has converged in Δt, so it belongs to the space-discrete scheme, not "
+              f"to the time step. The uniform expansion does depend on the step "
+              f"({es[0]:.3g} → {es[1]:.3g} → {es[2]:.3g}): part of it is the time "
+              f"discretisation's.\n")
+
+    with open(os.path.join(args.out, "disk_rings.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(csv_rows[0].keys()))
+        w.writeheader()
+        w.writerows(csv_rows)
+    with open(os.path.join(args.out, "disk_rings.md"), "w") as f:
+        f.write("# The spinning disk's disorder, ring by ring (issue 6)\n\n"
+                "`./tsph study disk-rings` (bench/studies/disk_rings.py): "
+                "cases/stability/spinning_disk.toml at rings 5 (Δx = 0.2 m), the engine's own "
+                "snapshots; see the script's docstring for the measures. disk_drift.md has the "
+                "disorder as one number (D²_min) under refinement, Mach and Courant number.\n\n"
+                + "\n".join(md))
+    print("\n".join(md))
+    print("wrote", os.path.join(args.out, "disk_rings.csv"), os.path.join(args.out, "disk_rings.md"))
+
+
+if __name__ == "__main__":
+    main()
