@@ -38,16 +38,11 @@ REV = 2 * math.pi / OMEGA
 
 
 def read_vtp(path):
-    import vtk
-    from vtk.util.numpy_support import vtk_to_numpy
-    r = vtk.vtkXMLPolyDataReader()
-    r.SetFileName(path)
-    r.Update()
-    o = r.GetOutput()
-    pd = o.GetPointData()
-    field = {n: vtk_to_numpy(pd.GetArray(n)).astype(float)
-             for n in ("stress_xx", "stress_yy", "stress_xy")}
-    return vtk_to_numpy(o.GetPoints().GetData())[:, :2].astype(float), field
+    """Positions (x, y) and the stress components of one snapshot (paper.read_vtp)."""
+    from paper import read_vtp as read_all
+    d = read_all(path)
+    field = {n: d[n].astype(float) for n in ("stress_xx", "stress_yy", "stress_xy")}
+    return d["points"][:, :2].astype(float), field
 
 
 def steady_sets():
