@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Where the spinning disk's disorder lives: `./tsph study disk-rings [--out DIR]` (env TSPH_BUILD;
-about 2 min on 2 cores).
+about 2.5 min on 2 cores).
 
 disk_drift.py measures the disorder as one number (the non-affine D²_min). This study looks at
 the particles ring by ring. It runs cases/stability/spinning_disk.toml at rings = 5 (Δx = 0.2 m)
@@ -230,6 +230,34 @@ def main():
               f"to the time step. The uniform expansion does depend on the step "
               f"({es[0]:.3g} → {es[1]:.3g} → {es[2]:.3g}): part of it is the time "
               f"discretisation's.\n")
+
+    # 4. The angular velocity, at a fixed time (an eighth of the scene's revolution).
+    md.append("## In proportion to Ω²\n")
+    md.append(f"The same time, {0.125 * REV:.4f} s, at three angular velocities (C = 0.8): the "
+              f"separation of the rim from ring {RINGS - 1} (µm):\n")
+    md.append("| Ω (rad/s) | uniform e | ring 5 − ring 4 | over Ω = 10 |")
+    md.append("|---|---|---|---|")
+    by_omega = {}
+    for omega in (5.0, 10.0, 20.0):
+        out = os.path.join(tmp, f"w{omega}")
+        run(out, 0.8, 0.125, 1, ["--set", f"initial.velocity_x={{ linear = [0.0, 0.0, {-omega!r}] }}",
+                                 "--set", f"initial.velocity_y={{ linear = [0.0, {omega!r}, 0.0] }}"])
+        step, e, per = rings_of(out)[-1]
+        by_omega[omega] = (e, per[RINGS][0] - per[RINGS - 1][0])
+        for k, (d, srr, stt) in per.items():
+            csv_rows.append(dict(run=f"eighth revolution at Ω = 10, Ω = {omega}", courant=0.8,
+                                 step=step, revolutions=f"{step * dt / REV:.4f}", ring=k,
+                                 uniform_expansion=f"{e:.6g}", radial_drift_um=f"{d:.6g}",
+                                 stress_rr_kPa=f"{srr:.6g}", stress_tt_kPa=f"{stt:.6g}"))
+    for omega, (e, sep) in by_omega.items():
+        md.append(f"| {omega:g} | {e:.3g} | {sep:.2f} | {sep / by_omega[10.0][1]:.3f} |")
+    md.append("")
+    md.append(f"Ω halved and doubled: × {by_omega[5.0][1] / by_omega[10.0][1]:.3f} and "
+              f"× {by_omega[20.0][1] / by_omega[10.0][1]:.3f} (0.25 and 4 would be ∝ Ω²): the drift "
+              f"speed is in proportion to the centrifugal load. disk_drift.md's E × 4 run (in "
+              f"D²_min, which this drift dominates) is consistent with a speed that goes as the "
+              f"centrifugal strain ρΩ²R²/E times the wave speed c: a spatial discretisation "
+              f"effect of the loaded, rotating body.\n")
 
     with open(os.path.join(args.out, "disk_rings.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(csv_rows[0].keys()))
