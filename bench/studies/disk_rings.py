@@ -255,7 +255,7 @@ def main():
     md.append(f"Ω halved and doubled: × {by_omega[5.0][1] / by_omega[10.0][1]:.3f} and "
               f"× {by_omega[20.0][1] / by_omega[10.0][1]:.3f} (0.25 and 4 would be ∝ Ω²): the drift "
               f"speed is in proportion to the centrifugal load. disk_drift.md's E × 4 run (in "
-              f"D²_min, which this drift dominates) is consistent with a speed that goes as the "
+              f"D²_min) is consistent with a speed that goes as the "
               f"centrifugal strain ρΩ²R²/E times the wave speed c: a spatial discretisation "
               f"effect of the loaded, rotating body.\n")
 
