@@ -42,6 +42,7 @@ def read_vtp(path):
     from paper import read_vtp as read_all
     d = read_all(path)
     field = {n: d[n].astype(float) for n in ("stress_xx", "stress_yy", "stress_xy")}
+    field["velocity"] = d["velocity"][:, :2].astype(float)
     return d["points"][:, :2].astype(float), field
 
 
@@ -100,6 +101,37 @@ def rings_of(out):
                    1e-3 * stt[ring == k].mean()) for k in range(1, RINGS + 1)}
         rows.append((step, e, per))
     return rows
+
+
+def outer_band(out):
+    """The last snapshot's radial velocity, with the rigid motion (mean velocity and best rotation
+    about the centroid) and the best uniform expansion rate taken out, in µm/s: the ring means of
+    rings RINGS − 1 and RINGS, and the mean over the cells between them of the vertex average
+    (the virtual particles' values before step 1's half-step increment), with the cells of a
+    Delaunay triangulation of the initial positions (matplotlib's, standing in for the engine's
+    CGAL cells, which the snapshots do not hold)."""
+    import matplotlib.tri as mtri
+    snaps = sorted(f for f in os.listdir(os.path.join(out, "snapshots")) if f.endswith(".vtp"))
+    p0, _ = read_vtp(os.path.join(out, "snapshots", snaps[0]))
+    r0 = np.hypot(*(p0 - p0.mean(0)).T)
+    ring = np.rint(r0 / (R / RINGS)).astype(int)
+    p, s = read_vtp(os.path.join(out, "snapshots", snaps[-1]))
+    q = p - p.mean(0)
+    r = np.hypot(*q.T)
+    v = s["velocity"] - s["velocity"].mean(0)
+    omega = np.sum(q[:, 0] * v[:, 1] - q[:, 1] * v[:, 0]) / np.sum(r * r)
+    v = v - omega * np.c_[-q[:, 1], q[:, 0]]
+    e = np.sum(np.sum(v * q, 1)) / np.sum(r * r)  # uniform expansion rate
+    w = v - e * q
+    band = [t for t in mtri.Triangulation(p0[:, 0], p0[:, 1]).triangles
+            if set(ring[t]) == {RINGS - 1, RINGS}]
+    cell = []
+    for t in band:
+        centre = q[t].mean(0)
+        cell.append(np.dot(w[t].mean(0), centre / np.hypot(*centre)))
+    radial = np.sum(w * q, 1) / np.maximum(r, 1e-300)
+    return (1e6 * radial[ring == RINGS - 1].mean(), 1e6 * radial[ring == RINGS].mean(),
+            1e6 * np.mean(cell), 1e6 * np.std(cell), len(band))
 
 
 def steady(r):
@@ -198,6 +230,20 @@ def main():
               f"drift ({ratio:.2f} × the separation of the sudden start): the drift is made in the "
               f"steady rotating state, not by the start; so is the uniform expansion "
               f"({st_q[1]:.3g} against {quarter[1]:.3g}).\n")
+
+    # The outer band of cells.
+    w4, w5, wc, wsd, ncell = outer_band(os.path.join(tmp, "steady"))
+    md.append("## The outer band of cells does not see it\n")
+    md.append(f"At the end of the steady-start run, the radial velocity left after the rigid "
+              f"motion and the uniform expansion rate (µm/s): ring {RINGS - 1} {w4:.1f}, the rim "
+              f"{w5:.1f}; over the {ncell} cells between them, their vertex average (what the "
+              f"virtual particles there carry into the gradients) is {wc:.1f} on the mean, with "
+              f"a cell-to-cell spread of {wsd:.1f}. The rim and the ring inside it move apart in "
+              f"nearly the proportion in which the band's vertex averages cancel, so the virtual "
+              f"particles, and through them the stress, see little of it. That makes it a "
+              f"near-zero-energy mode of the real → virtual vertex average at the boundary, of the "
+              f"family of the crack-tip mode (tip_mode.md): the suspected mechanism, measured "
+              f"here only through these averages.\n")
 
     # 3. An eighth of a revolution at three Courant numbers.
     md.append("## Made per unit time, not per step\n")
