@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Where the spinning disk's disorder lives: `./tsph study disk-rings [--out DIR]` (env TSPH_BUILD;
-about 2.5 min on 2 cores).
+about 3 min on 2 cores).
 
 disk_drift.py measures the disorder as one number (the non-affine D²_min). This study looks at
 the particles ring by ring. It runs cases/stability/spinning_disk.toml at rings = 5 (Δx = 0.2 m)
@@ -244,6 +244,25 @@ def main():
               f"near-zero-energy mode of the real → virtual vertex average at the boundary, of the "
               f"family of the crack-tip mode (tip_mode.md): the suspected mechanism, measured "
               f"here only through these averages.\n")
+
+    # A velocity filter over the whole disk, through the same cell averages.
+    run(os.path.join(tmp, "filtered"), 0.8, 0.25, 2,
+        ["--set", "tip_filter.tip_m=[0.0, 0.0]", "--set", "tip_filter.radius_spacings=100"])
+    fq = [row for row in rings_of(os.path.join(tmp, "filtered")) if row[0] == quarter[0]][0]
+    for k, (d, srr, stt) in fq[2].items():
+        csv_rows.append(dict(run="quarter revolution with the velocity filter over the disk",
+                             courant=0.8, step=fq[0], revolutions=f"{fq[0] * dt / REV:.4f}",
+                             ring=k, uniform_expansion=f"{fq[1]:.6g}", radial_drift_um=f"{d:.6g}",
+                             stress_rr_kPa=f"{srr:.6g}", stress_tt_kPa=f"{stt:.6g}"))
+    sep_f = fq[2][RINGS][0] - fq[2][RINGS - 1][0]
+    sep_q = quarter[2][RINGS][0] - quarter[2][RINGS - 1][0]
+    md.append(f"But the averages do see part of it: the tip filter's velocity low-pass over the "
+              f"whole disk (`--set 'tip_filter.tip_m=[0.0, 0.0]' --set "
+              f"tip_filter.radius_spacings=100`, strength 1, every step: each velocity replaced by "
+              f"its linear-exact reconstruction from the cell averages) leaves {sep_f:.2f} µm of "
+              f"the sudden start's {sep_q:.2f} µm at a quarter revolution. Either the mode is "
+              f"rebuilt within each step (step 2 moves the particles before the filter acts), or "
+              f"the averages reconstruct it; which, is not settled here.\n")
 
     # 3. An eighth of a revolution at three Courant numbers.
     md.append("## Made per unit time, not per step\n")
