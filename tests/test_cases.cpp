@@ -319,4 +319,28 @@ TEST(Cases, VibratingBarFloat) {
   expect_near_measured(error(s, "displacement"), 2.037e-3, "u error, float (%)");
 }
 
+TEST(Cases, TipStressFilterInTheFitWindowIsWarned) {
+  // A stress filter whose radius reaches into the stress fit's window: said in the summary. Model F
+  // (0.1 m): R = 3Δx = 0.3 m against the window from 0.2 m; the half model (0.05 m): 0.15 m, silent.
+  auto warned = [](const std::string& scene, std::vector<std::string> sets) {
+    sets.push_back("time.end_s=2e-5");
+    const fs::path out = fs::path(TSPH_BINARY_DIR) / "cases_out" / "tip_filter_warning";
+    fs::remove_all(out);
+    tsph::RunOptions options;
+    options.out_dir = out.string();
+    const tsph::RunSummary s = tsph::run_scene(tsph::load_scene(case_path(scene), sets), options);
+    EXPECT_EQ(s.status, "ok") << s.message;
+    for (const auto& w : s.warnings)
+      if (w.find("reaches into the stress fit's window") != std::string::npos) return true;
+    return false;
+  };
+  const std::vector<std::string> filter = {"tip_filter.radius_spacings=3",
+                                           "tip_filter.fields=\"both\"",
+                                           "tip_filter.stress_increment=true"};
+  EXPECT_TRUE(warned("stability/crack_model_f_10tc", filter));
+  EXPECT_FALSE(warned("stability/crack_half_10tc", filter));
+  EXPECT_FALSE(warned("stability/crack_model_f_10tc", {"tip_filter.radius_spacings=3"}))
+      << "a velocity filter does not smooth the stress the fit reads";
+}
+
 }  // namespace

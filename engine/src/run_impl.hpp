@@ -244,6 +244,22 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
                            " particles with prescribed values lie inside the body, off its "
                            "outline: the work they do is not counted, and the runaway-energy "
                            "guard uses the coarser velocity-scale bound");
+  // A tip filter on the stress that reaches into the stress fit's window smooths what the fit
+  // reads (docs/stability/tip_mode.md: Model F at 0.1 m, K 20.8 % off).
+  if (scene.tip_filter.enabled && scene.tip_filter.stress && scene.sif.enabled) {
+    const double radius = scene.tip_filter.radius_spacings * scene.min_spacing();
+    for (const auto& t : scene.tip_filter.tips) {
+      const double d = std::hypot(t[0] - scene.sif.tip[0], t[1] - scene.sif.tip[1]);
+      if (radius > scene.sif.window[0] - d) {
+        sum.warnings.push_back(
+            "tip_filter: the stress filter's radius (" + std::to_string(radius) +
+            " m) reaches into the stress fit's window (sif.window_m from " +
+            std::to_string(scene.sif.window[0]) +
+            " m): the stress-fit K reads filtered stress; K_J does not");
+        break;
+      }
+    }
+  }
   const double velocity_bound = [&]() {
     const double rho_c = scene.material.density * scene.material.wave_speed();
     double vs = 0;
