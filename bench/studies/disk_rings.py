@@ -21,6 +21,7 @@ disk_rings.md (its tables, all computed here).
 """
 import argparse
 import csv
+import json
 import math
 import os
 import subprocess
@@ -65,7 +66,6 @@ def run(out, courant, revolutions, snapshots, sets=()):
     if probe.returncode != 0:
         sys.exit(f"disk_rings study: the engine failed:\n{probe.stdout}")
     with open(os.path.join(out + "_probe", "summary.json")) as f:
-        import json
         dt = json.load(f)["dt_s"]
     steps = int(round(revolutions * REV / dt))
     every = max(1, steps // snapshots)

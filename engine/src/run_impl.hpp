@@ -247,7 +247,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   // A tip filter on the stress that reaches into the stress fit's window smooths what the fit
   // reads (docs/stability/tip_mode.md: Model F at 0.1 m, K 20.8 % off).
   if (scene.tip_filter.enabled && scene.tip_filter.stress && scene.sif.enabled) {
-    const double radius = scene.tip_filter.radius_spacings * scene.min_spacing();
+    const double radius = scene.tip_filter_radius();
     for (const auto& t : scene.tip_filter.tips) {
       const double d = std::hypot(t[0] - scene.sif.tip[0], t[1] - scene.sif.tip[1]);
       if (radius > scene.sif.window[0] - d) {

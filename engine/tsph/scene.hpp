@@ -384,6 +384,8 @@ struct Scene {
   int dim() const { return particles.dim(); }
   /// Smallest initial spacing over the axes in use (before grading and jitter).
   double min_spacing() const;
+  /// The tip filter's radius R in metres (radius_spacings · the smallest spacing).
+  double tip_filter_radius() const { return tip_filter.radius_spacings * min_spacing(); }
 };
 
 /// Error in a scene: file, line (0 when unknown), key, and what was expected.

@@ -787,7 +787,7 @@ class Solver {
       return bits;
     };
     tip_filter_ = TipFilter<Dim, Scalar, Mem>::plan(
-        o.tips, o.radius_spacings * scene.min_spacing(), o.strength, o.every, o.velocity,
+        o.tips, scene.tip_filter_radius(), o.strength, o.every, o.velocity,
         o.stress, o.stress_increment, init.x, init.y, virt_.size(), keep_bits);
   }
 

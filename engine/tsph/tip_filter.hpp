@@ -95,7 +95,7 @@ struct TipFilter {
 
   using Fields = Kokkos::View<Scalar*, MemorySpace>;
 
-  /// The filtered quantity of field f at particle j: the velocity, the stress or its change.
+  /// Field f at particle j (velocity, then stress), or with `inc` the stress's change since s0.
   KOKKOS_INLINE_FUNCTION static Scalar value(const Kokkos::Array<Fields, Dim>& v,
                                              const Kokkos::Array<Fields, NS>& s,
                                              const Kokkos::Array<Fields, NS>& s0, bool inc, int f,
@@ -155,7 +155,7 @@ struct TipFilter {
             Scalar low = 0;
             for (std::int64_t p = off(i); p < off(i + 1); ++p) low += wa(p) * mean(nb(p), f);
             const Scalar now =
-                (f < Dim ? v[f](i) : s[f - Dim](i)) + al(k) * (low - value(v, s, s0, inc, f, i));
+                value(v, s, s0, false, f, i) + al(k) * (low - value(v, s, s0, inc, f, i));
             if (f < Dim)
               v[f](i) = now;
             else
