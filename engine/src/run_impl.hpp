@@ -245,7 +245,8 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
                            "outline: the work they do is not counted, and the runaway-energy "
                            "guard uses the coarser velocity-scale bound");
   // A tip filter on the stress that reaches into the stress fit's window smooths what the fit
-  // reads (docs/stability/tip_mode.md: Model F at 0.1 m, K 20.8 % off).
+  // reads (docs/stability/tip_mode.md: Model F at 0.1 m: the stress-fit K 13.5 % from
+  // Freund with it, 6.41 % without).
   if (scene.tip_filter.enabled && scene.tip_filter.stress && scene.sif.enabled) {
     const double radius = scene.tip_filter_radius();
     for (const auto& t : scene.tip_filter.tips) {
