@@ -322,19 +322,37 @@ TEST(OutwardEdge, RimNeighboursAndInteriorParticlesRejected) {
 // only to round-off: 8.5e-5, 1.7e-4, 2.01, 1.03). The disorder part is not met (see
 // DISABLED_OneRevolution). Without "midpoint" the disk drifts outward by πΩΔt of its radius per
 // revolution and |ΔE/E0| is 9.5e-4; with the old σ = 0 edge |ΔL/L0| was 4.1e-4.
+//
+// Both advections (scene.hpp time.advection): the scene's "trapezoid" and "field", which moves
+// the particles with the velocity field step 2's gradients differentiate. The drift of
+// DISABLED_OneRevolution is the integral of the difference between the two velocities (the part
+// of each particle's own velocity that the virtual particles do not carry;
+// docs/stability/disk_rings.md): with "field" the non-affine disorder after one revolution is
+// 8.3e-6 Δx against 2.0e-4 (24 times less); it still grows (3.3e-6 at a quarter revolution,
+// 5.0e-6 at a half), so DISABLED_OneRevolution's "no growth" is not met by it either.
 TEST(SpinningDisk, OneRevolutionConservesAndStaysBounded) {
-  const std::vector<std::string> ov{"particles.rings=10"};  // the scene's midpoint geometry
-  const Scene scene = load_scene(DISK, ov);
-  const InitialState init = build_initial_state(scene);
-  const double dt = scene_dt(scene, init.min_spacing);
-  const long steps = long(std::lround(scene.time.end / dt));
-  const DiskRun run = spin(ov, Edge::Scene, steps, 400);
-  ASSERT_TRUE(run.failure.empty()) << run.failure;
-  EXPECT_LT(run.max_l_drift, 1e-4);
-  EXPECT_LT(run.max_e_drift, 1e-3);
-  EXPECT_LT(run.max_stress, 2.5);
-  EXPECT_NEAR(run.mean_centre, 1.0, 0.3);
-  EXPECT_LT(std::abs(run.samples.back().expansion), 1e-4);
+  double non_affine[2];
+  for (const bool field : {false, true}) {
+    std::vector<std::string> ov{"particles.rings=10"};  // the scene's midpoint geometry
+    if (field) ov.push_back("time.advection=\"field\"");
+    const Scene scene = load_scene(DISK, ov);
+    ASSERT_EQ(scene.time.field_advection, field);
+    const InitialState init = build_initial_state(scene);
+    const double dt = scene_dt(scene, init.min_spacing);
+    const long steps = long(std::lround(scene.time.end / dt));
+    const DiskRun run = spin(ov, Edge::Scene, steps, 400);
+    ASSERT_TRUE(run.failure.empty()) << run.failure;
+    EXPECT_LT(run.max_l_drift, 1e-4);
+    EXPECT_LT(run.max_e_drift, 1e-3);
+    EXPECT_LT(run.max_stress, 2.5);
+    EXPECT_NEAR(run.mean_centre, 1.0, 0.3);
+    EXPECT_LT(std::abs(run.samples.back().expansion), 1e-4);
+    non_affine[field] = run.non_affine.back();
+  }
+  std::cout << "[ measured ] non-affine disorder after one revolution: trapezoid " << non_affine[0]
+            << " Δx, field " << non_affine[1] << " Δx (" << non_affine[0] / non_affine[1]
+            << " times less)\n";
+  EXPECT_LT(non_affine[1], 0.1 * non_affine[0]);
 }
 
 // The disorder that grows (DISABLED_OneRevolution below) is a discretisation error: over the same

@@ -267,6 +267,14 @@ Scene midpoint(Scene s) {
 }
 TEST(ReferenceVsParallel, DiskOutwardEdgeMovingJaumannMidpoint) { compare_with_reference<2, E<true, true>>(midpoint(disk_scene())); }
 TEST(ReferenceVsParallel, Bar1DMovingMidpoint) { compare_with_reference<1, E<true, false>>(midpoint(bar_scene(tsph::FiChoice::LinearExact))); }
+/// time.advection = "field" (scene.hpp): the particles move with step 2's interpolated velocity.
+Scene field_advection(Scene s) {
+  s.time.field_advection = true;
+  return s;
+}
+TEST(ReferenceVsParallel, DiskOutwardEdgeMovingJaumannMidpointFieldAdvection) { compare_with_reference<2, E<true, true>>(field_advection(midpoint(disk_scene()))); }
+TEST(ReferenceVsParallel, Plate2DMovingFieldAdvection) { compare_with_reference<2, E<true, false>>(field_advection(plate_scene(tsph::FiChoice::LinearExact))); }
+TEST(ReferenceVsParallel, Bar1DMovingFieldAdvection) { compare_with_reference<1, E<true, false>>(field_advection(bar_scene(tsph::FiChoice::LinearExact))); }
 TEST(ReferenceVsParallel, Plate2DJaumann) { compare_with_reference<2, E<false, true>>(plate_scene(tsph::FiChoice::LinearExact)); }
 TEST(ReferenceVsParallel, Plate2DMoving) { compare_with_reference<2, E<true, false>>(plate_scene(tsph::FiChoice::LinearExact)); }
 TEST(ReferenceVsParallel, Plate2DMovingJaumann) { compare_with_reference<2, E<true, true>>(plate_scene(tsph::FiChoice::LinearExact)); }

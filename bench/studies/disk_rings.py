@@ -13,8 +13,9 @@ per ring of the initial layout:
 - the mean σ_rr and σ_θθ (about the centroid) — in kPa, against the steady centrifugal solution
   of a plane-stress disk, σ_rr = (3+ν)/8 ρΩ²(R² − r²), σ_θθ = ρΩ²((3+ν)R² − (1+3ν)r²)/8.
 
-Runs: one revolution at the scene's C = 0.8 (a snapshot every eighth of a revolution), and an
-eighth of a revolution at C = 0.8, 0.4 and 0.2 (is the drift made per step, or per unit time?).
+Runs: one revolution at the scene's C = 0.8 (a snapshot every eighth of a revolution), the same
+with time.advection = "field" (the particles moved by the virtual particles' velocity field), and
+an eighth of a revolution at C = 0.8, 0.4 and 0.2 (is the drift made per step, or per unit time?).
 
 Writes DIR (default docs/stability/): disk_rings.csv (one row per run, snapshot and ring) and
 disk_rings.md (its tables, all computed here).
@@ -243,7 +244,8 @@ def main():
               f"particles, and through them the stress, see little of it. That makes it a "
               f"near-zero-energy mode of the real → virtual vertex average at the boundary, of the "
               f"family of the crack-tip mode (tip_mode.md): the suspected mechanism, measured "
-              f"here only through these averages.\n")
+              f"here only through these averages. The section \"Moved by the velocity field\" "
+              f"below settles it otherwise.\n")
 
     # A velocity filter over the whole disk, through the same cell averages.
     run(os.path.join(tmp, "filtered"), 0.8, 0.25, 2,
@@ -263,6 +265,45 @@ def main():
               f"the sudden start's {sep_q:.2f} µm at a quarter revolution. Either the mode is "
               f"rebuilt within each step (step 2 moves the particles before the filter acts), or "
               f"the averages reconstruct it; which, is not settled here.\n")
+
+    # The particles moved by the velocity field step 2 differentiates (time.advection).
+    run(os.path.join(tmp, "field"), 0.8, 1.0, 8, ["--set", 'time.advection="field"'])
+    fr = rings_of(os.path.join(tmp, "field"))
+    fr = [row for row in fr if row[0] % max(1, fr[0][0]) == 0]
+    for step, e, per in fr:
+        for k, (d, srr, stt) in per.items():
+            csv_rows.append(dict(run='one revolution, C = 0.8, time.advection = "field"',
+                                 courant=0.8, step=step, revolutions=f"{step * dt / REV:.4f}",
+                                 ring=k, uniform_expansion=f"{e:.6g}", radial_drift_um=f"{d:.6g}",
+                                 stress_rr_kPa=f"{srr:.6g}", stress_tt_kPa=f"{stt:.6g}"))
+    md.append("## Moved by the velocity field\n")
+    md.append("The stress integrates the strain rate of the virtual particles' velocity field; the "
+              "scene's particles move with their own ½(vⁿ + vⁿ⁺¹) (method.md §6, `time.advection "
+              "= \"trapezoid\"`). `--set 'time.advection=\"field\"'` moves each particle "
+              "with the value of that field at it instead (step 2's f_I, scene.hpp): nothing "
+              "else changes. One revolution, the same table as the first (µm):\n")
+    md.append("| revolutions | uniform e | " + " | ".join(f"ring {k}" for k in range(1, RINGS + 1))
+              + f" | ring {RINGS} − ring {RINGS - 1} | the scene's |")
+    md.append("|---|---|" + "---|" * (RINGS + 2))
+    for (step, e, per), (_, _, per0) in zip(fr, rev):
+        md.append(f"| {step * dt / REV:.3f} | {e:.3g} | "
+                  + " | ".join(f"{per[k][0]:.2f}" for k in range(1, RINGS + 1))
+                  + f" | {per[RINGS][0] - per[RINGS - 1][0]:.2f} | "
+                  f"{per0[RINGS][0] - per0[RINGS - 1][0]:.2f} |")
+    fsep = fr[-1][2][RINGS][0] - fr[-1][2][RINGS - 1][0]
+    fsep_half = [row for row in fr if abs(row[0] * dt / REV - 0.5) < 1e-3][0]
+    fsep_half = fsep_half[2][RINGS][0] - fsep_half[2][RINGS - 1][0]
+    md.append("")
+    md.append(f"After one revolution the rim and ring {RINGS - 1} are {fsep:.2f} µm apart instead "
+              f"of {sep:.1f} ({sep / fsep:.0f} × less) and the uniform expansion is "
+              f"{fr[-1][1]:.3g} instead of {rev[-1][1]:.3g}; the separation's second half-"
+              f"revolution adds {fsep - fsep_half:.2f} µm to the first's {fsep_half:.2f}. So the "
+              f"drift is the particles moving with a part of their own velocity that the virtual "
+              f"particles do not carry (the velocity field sees, and the stress resists, only "
+              f"what the cells' vertex averages pass on): a kinematic mismatch of the two sets, "
+              f"not a missing stiffness. What is left still grows, more slowly "
+              f"(tests/test_disk.cpp, SpinningDisk.OneRevolutionConservesAndStaysBounded: the "
+              f"non-affine disorder at rings 10).\n")
 
     # 3. An eighth of a revolution at three Courant numbers.
     md.append("## Made per unit time, not per step\n")

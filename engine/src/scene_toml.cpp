@@ -539,7 +539,7 @@ KernelOptions parse_kernel(const TableReader& root) {
 }
 
 TimeOptions parse_time(const TableReader& root) {
-  const TableReader r(root.context(), root.subtable("time"), "time", {"courant", "dt_s", "end_s", "step2_geometry"});
+  const TableReader r(root.context(), root.subtable("time"), "time", {"courant", "dt_s", "end_s", "step2_geometry", "advection"});
   TimeOptions t;
   if (r.has("courant") == r.has("dt_s"))
     r.fail(r.has("dt_s") ? "dt_s" : "courant",
@@ -559,6 +559,12 @@ TimeOptions parse_time(const TableReader& root) {
     if (g != "start" && g != "midpoint")
       r.fail("step2_geometry", "must be \"start\" or \"midpoint\", got " + quoted(g));
     t.midpoint_geometry = g == "midpoint";
+  }
+  if (r.has("advection")) {
+    const std::string a = r.string("advection");
+    if (a != "trapezoid" && a != "field")
+      r.fail("advection", "must be \"trapezoid\" or \"field\", got " + quoted(a));
+    t.field_advection = a == "field";
   }
   return t;
 }

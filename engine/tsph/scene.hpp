@@ -51,6 +51,19 @@
 //                                             by F⁻¹ = (I + ½Δt L)⁻¹ (taylor_step.hpp; without
 //                                             it a spinning body drifts outward by πΩΔt of its
 //                                             radius per revolution)
+//   advection = "trapezoid" | "field"         ["trapezoid"] the velocity that moves the real
+//                                             particles (and their output displacement):
+//                                             "trapezoid", each particle's own ½(vⁿ + vⁿ⁺¹)
+//                                             (method.md §6); "field", the velocity field at
+//                                             t^{n+½} that step 2's gradients differentiate (the
+//                                             linear-exact value f_I of the virtual velocities at
+//                                             the particle, prescribed components at t^{n+½}),
+//                                             so the positions and the stress see one motion.
+//                                             Both are second order; they differ by the part of
+//                                             a particle's velocity the virtual particles do not
+//                                             carry, which "trapezoid" integrates into the
+//                                             positions: a spinning disk's rim drifts outward
+//                                             with it (docs/stability/disk_rings.md)
 //
 //   [initial]                                 [all zero] initial fields, each a spatial function:
 //   velocity_x = 0.0 | velocity_y | stress_xx | stress_yy | stress_xy
@@ -231,6 +244,7 @@ struct TimeOptions {
   double dt = 0;       // s, > 0 when given
   double end = 0;      // s
   bool midpoint_geometry = false;  // step2_geometry = "midpoint"
+  bool field_advection = false;    // advection = "field"
 };
 
 /// Time function of a prescribed value (method.md §5).

@@ -942,6 +942,7 @@ class Solver {
     const auto traction = traction_;
     const auto edges = edges_;
     const bool midpoint = scene_.time.midpoint_geometry;
+    const bool field = scene_.time.field_advection;
     const auto half = at_half_;
     const auto full = at_full_;
     const auto disp = disp_;
@@ -962,7 +963,7 @@ class Solver {
       }
     };
     const auto finish = KOKKOS_LAMBDA(const int i, Sums sums) {
-          captures(traction, nu_bar, e_bar, full, rx, edges, midpoint, dt);
+          captures(traction, nu_bar, e_bar, full, rx, edges, midpoint, dt, field);
           auto& fv = sums.fv;
           auto& fs = sums.fs;
           auto& gv = sums.gv;
@@ -1019,10 +1020,11 @@ class Solver {
           }
           for (int d = 0; d < Dim; ++d) rv[d](i) = v[d];
           for (int c = 0; c < NS; ++c) rs[c](i) = s[c];
-          // §6: u and (moving particles) x advance by Δt ½(vⁿ + vⁿ⁺¹); fused here, since
-          // step 2 reads no real positions.
+          // §6: u and (moving particles) x advance by Δt ½(vⁿ + vⁿ⁺¹), or with
+          // time.advection = "field" by Δt f_I (the virtual velocities' value here at t^{n+½},
+          // prescribed components included); fused here, since step 2 reads no real positions.
           for (int d = 0; d < Dim; ++d) {
-            const Scalar dx = dt * Scalar(0.5) * (v_old[d] + v[d]);
+            const Scalar dx = field ? dt * fv[d] : dt * Scalar(0.5) * (v_old[d] + v[d]);
             disp[d](i) += dx;
             if constexpr (Effects::moving_particles) rx[d](i) += dx;
           }

@@ -23,6 +23,8 @@
 // - 1D: prescriptions of velocity_y, stress_yy, stress_xy are ignored (they have no slot).
 // - time.step2_geometry = "midpoint" (moving particles only): step 2's L and stress gradients are
 //   mapped to the positions at t^{n+½}, L ← L F⁻¹, ∇σ_c ← F⁻ᵀ ∇σ_c, F = I + ½Δt L.
+// - time.advection = "field": u (and x) advance by Δt v̄, v̄ = the step-2 value of the virtual
+//   velocities at the particle after the prescribed components at t^{n+½} replaced it.
 // - The mesh is kept as given (no re-triangulation); an inverted or degenerate cell throws.
 #include "reference/reference_solver.hpp"
 
@@ -345,6 +347,7 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
   const bool jaumann = scene.effects.jaumann && dim == 2;
   const bool moving = scene.effects.moving_particles;
   const bool midpoint = moving && scene.time.midpoint_geometry;
+  const bool field = scene.time.field_advection;  // time.advection = "field"
   const Eigen::Matrix3d De = elastic_matrix(scene.material);
   const double E = scene.material.youngs_modulus, nu = scene.material.poisson_ratio;
   const bool plane_strain = scene.material.model == MaterialModel::PlaneStrain;
@@ -508,7 +511,7 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
     auto voigt = [](const Mat& m) { return std::array<double, 3>{m(0, 0), m(1, 1), m(0, 1)}; };
 
     // Step 2: virtual at t^{n+½} -> real at t^{n+1}.
-    std::vector<std::array<double, 2>> vnew(N);
+    std::vector<std::array<double, 2>> vnew(N), vfield(N);
     std::vector<std::array<double, 3>> snew(N);
     for (int i = 0; i < N; ++i) {
       const Operator op =
@@ -520,6 +523,7 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
       for (int c = 0; c < (dim == 1 ? 1 : 3); ++c)
         sb[c] = value(op, [&](int K) { return sv[K][c]; });
       impose(dim, pre[i], t_half, vb, sb);
+      vfield[i] = vb;
       if (pre[i].outward) {
         const Mat& Q = frame[i][1];
         Mat local = Q.transpose() * tensor(sb) * Q;
@@ -580,7 +584,7 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
     // Kinematics (§6).
     for (int i = 0; i < N; ++i) {
       for (int c = 0; c < dim; ++c) {
-        const double dx = dt * 0.5 * (st.v[i][c] + vnew[i][c]);
+        const double dx = field ? dt * vfield[i][c] : dt * 0.5 * (st.v[i][c] + vnew[i][c]);
         st.u[i][c] += dx;
         if (moving) st.x[i][c] += dx;
       }
