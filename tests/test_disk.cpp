@@ -315,6 +315,21 @@ TEST(OutwardEdge, RimNeighboursAndInteriorParticlesRejected) {
 }
 
 // One revolution with the scene's traction-free curved edge and step2_geometry = "midpoint",
+/// The scene (overrides `ov`) for its one revolution, sampled every `every` steps, with the
+/// conservation and stress parts of the specification checked.
+DiskRun one_revolution(const std::vector<std::string>& ov, int every) {
+  const Scene scene = load_scene(DISK, ov);
+  const InitialState init = build_initial_state(scene);
+  const long steps = long(std::lround(scene.time.end / scene_dt(scene, init.min_spacing)));
+  DiskRun run = spin(ov, Edge::Scene, steps, every);
+  if (!run.failure.empty()) return run;
+  EXPECT_LT(run.max_l_drift, 1e-4);
+  EXPECT_LT(run.max_e_drift, 1e-3);
+  EXPECT_LT(run.max_stress, 2.5);
+  EXPECT_NEAR(run.mean_centre, 1.0, 0.3);
+  return run;
+}
+
 // rings 10 (κ = 1.8, C = 0.8): the conservation and stress parts of the specification.
 // Measured: max |ΔL/L0| 4.7e-5, max |ΔE/E0| 8.9e-5 (≈ 2|ΔL/L0|: the moment of inertia holds to
 // 7e-6), max |σ|/σ_ref 2.01, mean centre σ_rr/σ_ref 1.03 (before the triangulation's diagonal
@@ -335,17 +350,9 @@ TEST(SpinningDisk, OneRevolutionConservesAndStaysBounded) {
   for (const bool field : {false, true}) {
     std::vector<std::string> ov{"particles.rings=10"};  // the scene's midpoint geometry
     if (field) ov.push_back("time.advection=\"field\"");
-    const Scene scene = load_scene(DISK, ov);
-    ASSERT_EQ(scene.time.field_advection, field);
-    const InitialState init = build_initial_state(scene);
-    const double dt = scene_dt(scene, init.min_spacing);
-    const long steps = long(std::lround(scene.time.end / dt));
-    const DiskRun run = spin(ov, Edge::Scene, steps, 400);
+    ASSERT_EQ(load_scene(DISK, ov).time.field_advection, field);
+    const DiskRun run = one_revolution(ov, 400);
     ASSERT_TRUE(run.failure.empty()) << run.failure;
-    EXPECT_LT(run.max_l_drift, 1e-4);
-    EXPECT_LT(run.max_e_drift, 1e-3);
-    EXPECT_LT(run.max_stress, 2.5);
-    EXPECT_NEAR(run.mean_centre, 1.0, 0.3);
     EXPECT_LT(std::abs(run.samples.back().expansion), 1e-4);
     non_affine[field] = run.non_affine.back();
   }
@@ -402,17 +409,8 @@ TEST(SpinningDisk, NonAffineDriftShrinksUnderRefinement) {
 // 1.6e-6, |ΔE/E0| 4.0e-6, disorder 1.9e-4 → 1.15e-3 Δx. κ = 2.4: an edge mode blows the run up
 // (rings 5 at 0.17 revolution, rings 10 at 0.1).
 TEST(SpinningDisk, DISABLED_OneRevolution) {
-  const std::vector<std::string> ov{"particles.rings=10"};  // the scene's midpoint geometry
-  const Scene scene = load_scene(DISK, ov);
-  const InitialState init = build_initial_state(scene);
-  const double dt = scene_dt(scene, init.min_spacing);
-  const long steps = long(std::lround(scene.time.end / dt));
-  const DiskRun run = spin(ov, Edge::Scene, steps, 200);
+  const DiskRun run = one_revolution({"particles.rings=10"}, 200);  // the scene's midpoint geometry
   ASSERT_TRUE(run.failure.empty()) << run.failure;
-  EXPECT_LT(run.max_l_drift, 1e-4);
-  EXPECT_LT(run.max_e_drift, 1e-3);
-  EXPECT_LT(run.max_stress, 2.5);
-  EXPECT_NEAR(run.mean_centre, 1.0, 0.3);
   // No growth of disorder: the last quarter no more disordered than the first, both as the
   // distance from the best rigid rotation and as the non-affine (D²_min) part alone.
   const std::size_t n = run.samples.size();

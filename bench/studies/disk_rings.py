@@ -135,6 +135,14 @@ def outer_band(out):
             1e6 * np.mean(cell), 1e6 * np.std(cell), len(band))
 
 
+def ring_rows(name, courant, rows, dt):
+    """The CSV rows of one run's snapshots (rings_of rows)."""
+    return [dict(run=name, courant=courant, step=step, revolutions=f"{step * dt / REV:.4f}",
+                 ring=k, uniform_expansion=f"{e:.6g}", radial_drift_um=f"{d:.6g}",
+                 stress_rr_kPa=f"{srr:.6g}", stress_tt_kPa=f"{stt:.6g}")
+            for step, e, per in rows for k, (d, srr, stt) in per.items()]
+
+
 def steady(r):
     w = RHO * OMEGA ** 2
     return (1e-3 * (3 + NU) / 8 * w * (R * R - r * r),
@@ -153,12 +161,7 @@ def main():
     dt = run(os.path.join(tmp, "rev"), 0.8, 1.0, 8)
     rev = rings_of(os.path.join(tmp, "rev"))
     rev = [row for row in rev if row[0] % max(1, rev[0][0]) == 0]  # the eighths, not the last step
-    for step, e, per in rev:
-        for k, (d, srr, stt) in per.items():
-            csv_rows.append(dict(run="one revolution, C = 0.8", courant=0.8, step=step,
-                                 revolutions=f"{step * dt / REV:.4f}", ring=k,
-                                 uniform_expansion=f"{e:.6g}", radial_drift_um=f"{d:.6g}",
-                                 stress_rr_kPa=f"{srr:.6g}", stress_tt_kPa=f"{stt:.6g}"))
+    csv_rows += ring_rows("one revolution, C = 0.8", 0.8, rev, dt)
     md.append("## Ring by ring, over one revolution (rings 5, C = 0.8)\n")
     md.append("Radial drift of each ring (mean r − r0 about the centroid, less the best uniform "
               "expansion e·r0), µm:\n")
@@ -204,12 +207,7 @@ def main():
     st = rings_of(os.path.join(tmp, "steady"))
     quarter = [row for row in rev if abs(row[0] * dt / REV - 0.25) < 1e-3][0]
     st_q = [row for row in st if row[0] == quarter[0]][0]
-    for step, e, per in st:
-        for k, (d, srr, stt) in per.items():
-            csv_rows.append(dict(run="quarter revolution from the steady stress, C = 0.8",
-                                 courant=0.8, step=step, revolutions=f"{step * dt / REV:.4f}",
-                                 ring=k, uniform_expansion=f"{e:.6g}", radial_drift_um=f"{d:.6g}",
-                                 stress_rr_kPa=f"{srr:.6g}", stress_tt_kPa=f"{stt:.6g}"))
+    csv_rows += ring_rows("quarter revolution from the steady stress, C = 0.8", 0.8, st, dt)
 
     def off_steady(per):
         return max(abs(per[k][1] - steady(k * R / RINGS)[0]) for k in range(1, RINGS + 1))
@@ -270,12 +268,7 @@ def main():
     run(os.path.join(tmp, "field"), 0.8, 1.0, 8, ["--set", 'time.advection="field"'])
     fr = rings_of(os.path.join(tmp, "field"))
     fr = [row for row in fr if row[0] % max(1, fr[0][0]) == 0]
-    for step, e, per in fr:
-        for k, (d, srr, stt) in per.items():
-            csv_rows.append(dict(run='one revolution, C = 0.8, time.advection = "field"',
-                                 courant=0.8, step=step, revolutions=f"{step * dt / REV:.4f}",
-                                 ring=k, uniform_expansion=f"{e:.6g}", radial_drift_um=f"{d:.6g}",
-                                 stress_rr_kPa=f"{srr:.6g}", stress_tt_kPa=f"{stt:.6g}"))
+    csv_rows += ring_rows('one revolution, C = 0.8, time.advection = "field"', 0.8, fr, dt)
     md.append("## Moved by the velocity field\n")
     md.append("The stress integrates the strain rate of the virtual particles' velocity field; the "
               "scene's particles move with their own ½(vⁿ + vⁿ⁺¹) (method.md §6, `time.advection "
