@@ -324,37 +324,44 @@ TEST(StrongShock, MovingParticlesNoCrossingNoNaN) {
   // the plateau strain), largest 1.03165 Δx (the tensile undershoot behind it); largest energy
   // after the pulse 0.99949 E_in. Bounds: smallest spacing in (0.8, 0.96) Δx (far from a
   // crossing at 0, and the compression must have happened), largest < 1.1 Δx, energy ≤ E_in.
-  const auto scene = tsph::load_scene(scene_path("shock_bar_strong"));
-  const auto init = tsph::build_initial_state(scene);
-  const double dt = tsph::scene_dt(scene, init.min_spacing);
-  tsph::Solver<1, double, tsph::EffectSet<true, false>, Exec> solver(scene, init, dt);
-  const long steps = std::lround(scene.time.end / dt);
-  const double dx = scene.min_spacing();
-  double min_gap = 1e300, max_gap = 0, e_in = 0, max_after = 0;
-  bool finite = true;
-  for (long k = 1; k <= steps; ++k) {
-    solver.step();
-    auto h = solver.real().to_host();
-    for (std::size_t i = 0; i < h.size(); ++i) {
-      finite = finite && std::isfinite(h.position(0)(i)) && std::isfinite(h.velocity(0)(i)) &&
-               std::isfinite(h.stress(0)(i));
-      if (i > 0) {
-        const double gap = (h.position(0)(i) - h.position(0)(i - 1)) / dx;
-        min_gap = std::min(min_gap, gap);
-        max_gap = std::max(max_gap, gap);
+  // The same bounds hold with time.advection = "field" (the particles moved by the velocity
+  // field step 2 differentiates; scene.hpp). Measured with "field": smallest spacing 0.88243 Δx,
+  // largest 1.00883 Δx (the positions no longer follow the tensile undershoot the virtual
+  // velocities do not carry), energy after the pulse 0.99951 E_in.
+  for (const char* advection : {"trapezoid", "field"}) {
+    const auto scene = tsph::load_scene(scene_path("shock_bar_strong"),
+                                        {std::string("time.advection=\"") + advection + "\""});
+    const auto init = tsph::build_initial_state(scene);
+    const double dt = tsph::scene_dt(scene, init.min_spacing);
+    tsph::Solver<1, double, tsph::EffectSet<true, false>, Exec> solver(scene, init, dt);
+    const long steps = std::lround(scene.time.end / dt);
+    const double dx = scene.min_spacing();
+    double min_gap = 1e300, max_gap = 0, e_in = 0, max_after = 0;
+    bool finite = true;
+    for (long k = 1; k <= steps; ++k) {
+      solver.step();
+      auto h = solver.real().to_host();
+      for (std::size_t i = 0; i < h.size(); ++i) {
+        finite = finite && std::isfinite(h.position(0)(i)) && std::isfinite(h.velocity(0)(i)) &&
+                 std::isfinite(h.stress(0)(i));
+        if (i > 0) {
+          const double gap = (h.position(0)(i) - h.position(0)(i - 1)) / dx;
+          min_gap = std::min(min_gap, gap);
+          max_gap = std::max(max_gap, gap);
+        }
       }
+      const auto [kin, str] = solver.energy();
+      (solver.time() <= 2.5e-3 + dt ? e_in : max_after) =
+          std::max(solver.time() <= 2.5e-3 + dt ? e_in : max_after, kin + str);
     }
-    const auto [kin, str] = solver.energy();
-    (solver.time() <= 2.5e-3 + dt ? e_in : max_after) =
-        std::max(solver.time() <= 2.5e-3 + dt ? e_in : max_after, kin + str);
+    EXPECT_TRUE(finite) << advection;
+    EXPECT_GT(min_gap, 0.8) << advection;
+    EXPECT_LT(min_gap, 0.96) << advection << ": the 5 % compression never happened?";
+    EXPECT_LT(max_gap, 1.1) << advection;
+    EXPECT_LE(max_after, e_in) << advection;
+    std::printf("strong shock (%s): spacing %.5f .. %.5f dx, energy after pulse %.5f E_in\n",
+                advection, min_gap, max_gap, max_after / e_in);
   }
-  EXPECT_TRUE(finite);
-  EXPECT_GT(min_gap, 0.8);
-  EXPECT_LT(min_gap, 0.96) << "the 5 % compression never happened?";
-  EXPECT_LT(max_gap, 1.1);
-  EXPECT_LE(max_after, e_in);
-  std::printf("strong shock: spacing %.5f .. %.5f dx, energy after pulse %.5f E_in\n", min_gap,
-              max_gap, max_after / e_in);
 }
 
 TEST(StrongShock, CourantOneOnInitialSpacingIsCaught) {

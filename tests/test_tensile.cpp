@@ -51,7 +51,7 @@ Summary summarise(const TensileRun& run) {
 }
 
 template <int Dim>
-Summary run_case(const std::string& name, int sign, Scheme scheme) {
+Summary run_case(const std::string& name, int sign, Scheme scheme, const std::string& extra) {
   const std::string file =
       std::string(TSPH_SOURCE_DIR) + "/cases/stability/tensile_" + name + ".toml";
   const Scene base = load_scene(file);
@@ -64,6 +64,7 @@ Summary run_case(const std::string& name, int sign, Scheme scheme) {
     ov.push_back("particles.count=[21, 21]");
     ov.push_back("time.end_s=0.218");
   }
+  if (!extra.empty()) ov.push_back(extra);
   const Scene scene = load_scene(file, ov);
   InitialState init = build_initial_state(scene);
   perturb_velocity(init, 0.01 * s0 / (scene.material.density * scene.material.wave_speed()), 11);
@@ -74,7 +75,7 @@ Summary run_case(const std::string& name, int sign, Scheme scheme) {
   if constexpr (Dim == 2) sigma0[1] = sign * s0;
   const Summary s = summarise(run_tensile<Dim>(scene, init, scheme, dt, steps, 1, sigma0));
   std::cout << "[ measured ] " << name << (sign > 0 ? " tension " : " compression ")
-            << scheme_name(scheme) << ": d0 " << s.d0 << " min d " << s.min_d << " final d "
+            << scheme_name(scheme) << (extra.empty() ? "" : " " + extra) << ": d0 " << s.d0 << " min d " << s.min_d << " final d "
             << s.final_d << " max noise " << s.max_noise << " final noise " << s.final_noise
             << " max KE/KE0 " << s.max_k << " final " << s.final_k << (s.failed ? " (failed)" : "")
             << "\n";
@@ -82,14 +83,15 @@ Summary run_case(const std::string& name, int sign, Scheme scheme) {
 }
 
 /// Runs are cached: several tests read the same one.
-const Summary& get(const std::string& name, int sign, Scheme scheme) {
-  static std::map<std::tuple<std::string, int, int>, Summary> cache;
-  const auto key = std::make_tuple(name, sign, int(scheme));
+/// `extra`: one more scene override ("" for none).
+const Summary& get(const std::string& name, int sign, Scheme scheme, const std::string& extra = "") {
+  static std::map<std::tuple<std::string, int, int, std::string>, Summary> cache;
+  const auto key = std::make_tuple(name, sign, int(scheme), extra);
   auto it = cache.find(key);
   if (it == cache.end())
     it = cache
-             .emplace(key, name == "bar" ? run_case<1>(name, sign, scheme)
-                                         : run_case<2>(name, sign, scheme))
+             .emplace(key, name == "bar" ? run_case<1>(name, sign, scheme, extra)
+                                         : run_case<2>(name, sign, scheme, extra))
              .first;
   return it->second;
 }
@@ -102,6 +104,18 @@ class Tensile : public ::testing::TestWithParam<std::string> {};
 // max noise 0.0024, max KE ratio 1.0, final 0.035.
 TEST_P(Tensile, TwoSetsStayRegularInTension) {
   const Summary& s = get(GetParam(), +1, Scheme::TwoSet);
+  ASSERT_FALSE(s.failed);
+  EXPECT_GT(s.min_d, s.d0 - 0.005) << "particles approached each other";
+  EXPECT_LT(s.max_noise, 0.01) << "stress noise relative to σ0";
+  EXPECT_LT(s.max_k, 1.01) << "kinetic energy grew";
+}
+
+// The same with time.advection = "field" (scene.hpp: the particles moved by the velocity field
+// step 2 differentiates). Measured: bar min d 0.914418, final 0.914458 (= d0; the trapezoid's
+// final 0.914938), max noise 0.0039; plate min d 0.902024, final 0.902075 (d0 0.902065; the
+// trapezoid's final 0.903853), max noise 0.0023; KE never above its start.
+TEST_P(Tensile, TwoSetsStayRegularInTensionWithFieldAdvection) {
+  const Summary& s = get(GetParam(), +1, Scheme::TwoSet, "time.advection=\"field\"");
   ASSERT_FALSE(s.failed);
   EXPECT_GT(s.min_d, s.d0 - 0.005) << "particles approached each other";
   EXPECT_LT(s.max_noise, 0.01) << "stress noise relative to σ0";
