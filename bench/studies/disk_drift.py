@@ -13,7 +13,9 @@ mode `disk`, the scene as written: traction-free "outward" rim, midpoint step-2 
    Ω = 10;
 3. the Courant number: rings 5, four revolutions, C = 0.4, 0.5, 0.6, 0.8;
 4. variants at rings 5, a quarter revolution: κ = 1.4 and 2.2, step-2 geometry at tⁿ, moving
-   particles without the Jaumann rate (--no-jaumann).
+   particles without the Jaumann rate (--no-jaumann);
+5. time.advection = "field": rings 5, 10, 20 for a quarter revolution, and rings 5 for four
+   revolutions at C = 0.8.
 
 Writes DIR (default docs/stability/): disk_drift.csv (one row per run), disk_drift.png, and
 disk_drift.md, whose figures are all computed here from the runs' own CSV files.
@@ -98,6 +100,10 @@ def main():
                  ("variant", "kappa 2.2", dict(sets=["kernel.support_ratio=2.2"])),
                  ("variant", "geometry start", dict(sets=['time.step2_geometry="start"'])),
                  ("variant", "no Jaumann", dict(flags=["--no-jaumann"]))]
+        field = ['time.advection="field"']
+        jobs += [("field", f"rings {n}", dict(rings=n, every=100 * n // 5, sets=field))
+                 for n in (5, 10, 20)]
+        jobs += [("field", "C 0.8", dict(revolutions=4.0, every=500, sets=field))]
         with cf.ThreadPoolExecutor(2) as ex:
             futures = [ex.submit(spin, g, l, tmp=tmp, **kw) for g, l, kw in jobs]
             results = [f.result() for f in futures]
@@ -116,6 +122,9 @@ def main():
     cour = [by[("courant", f"C {c}")] for c in (0.4, 0.5, 0.6, 0.8)]
     var = [base] + [by[("variant", v)] for v in ("kappa 1.4", "kappa 2.2", "geometry start",
                                                   "no Jaumann")]
+    fres = [by[("field", f"rings {n}")] for n in (5, 10, 20)]
+    fcour = by[("field", "C 0.8")]
+    forders_m = [math.log2(fres[i]["drift_end_m"] / fres[i + 1]["drift_end_m"]) for i in (0, 1)]
 
     fig, ax = plt.subplots(1, 2, figsize=(12, 4.5))
     for r in cour:
@@ -210,6 +219,26 @@ stability.md ("Small Courant numbers") again, in rotation.
 
 A wider kernel makes it larger and, at κ = 2.2, no longer linear (the growing mode of the
 Courant table); the Jaumann rate and the step-2 geometry change it by less than a factor two.
+
+## Moved by the velocity field (`time.advection = "field"`)
+
+The same runs with the particles moved by the velocity field step 2's gradients differentiate
+(scene.hpp; the drift is the integral of the difference between it and the particles' own
+velocity, disk_rings.md):
+
+{table(["rings", "D²_min / Δx at ¼ revolution, field", "the scene's (trapezoid)", "less by", "drift per step (Δx), field"], list(zip(fres, res)),
+       [lambda p: str(p[0]["rings"]), lambda p: fmt(p[0]["non_affine_end"]), lambda p: fmt(p[1]["non_affine_end"]),
+        lambda p: f"{p[1]['non_affine_end'] / p[0]['non_affine_end']:.1f} ×", lambda p: fmt(p[0]["drift_per_step"])])}
+
+It is smaller at every resolution, but by less as Δx falls: under refinement, in metres, orders
+{forders_m[0]:.2f} and {forders_m[1]:.2f} against the scene's {orders_m[0]:.2f} and {orders_m[1]:.2f}.
+And it still grows linearly. Four revolutions at rings 5, C = 0.8, from one revolution (a
+quarter of the run) to four: D²_min {fmt(fcour['non_affine_quarter'])} → {fmt(fcour['non_affine_end'])} Δx
+(× {fcour['growth_quarter_to_end']:.2f}; the scene's {fmt(cour[3]['non_affine_quarter'])} →
+{fmt(cour[3]['non_affine_end'])}), drift per step {fmt(fcour['drift_per_step'])} Δx against
+{fmt(cour[3]['drift_per_step'])} ({cour[3]['drift_per_step'] / fcour['drift_per_step']:.1f} × less),
+max σ/σ_steady {fcour['max_stress_ratio']:.2f}, max |ΔL/L0|
+{fmt(fcour['max_angular_momentum_drift'])} (the scene's {fmt(cour[3]['max_angular_momentum_drift'])}){"" if fcour["completed"] else " (stopped by the guard)"}.
 
 ## What this means
 
