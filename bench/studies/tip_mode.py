@@ -11,6 +11,8 @@ the tip treatments named in RUNS (filters, [tip_faces]), and from their own outp
   against 2 × Freund (summary.json) → printed table;
 - the high-pass σ_yy − ½(left + right neighbour) near the tip at 10 t_c (the last snapshot):
   where the mode lives → tip_mode.png (right);
+- [tip_faces] + the velocity filter over its radius and strength (SCAN_RADII, SCAN_STRENGTHS)
+  → tip_mode_scan.csv and a printed table;
 - the mode under refinement (REFINE: 0.05, 0.025, 0.0125 m; untreated, filtered, tip faces, tip
   faces + stress-increment filter) → tip_mode_refinement.csv and a second printed table.
 Needs /usr/bin/python3 with numpy, matplotlib and VTK (python3-vtk9).
@@ -147,6 +149,48 @@ def refinement(tmp):
               f"{r['error_K_percent']:.3f} % / {r['error_K_J_percent']:.3f} % |")
 
 
+# Scan: [tip_faces] with the velocity filter over its radius (spacings) and strength →
+# tip_mode_scan.csv (ΔK against the untreated run of main()).
+SCAN_RADII = (2, 2.5, 3, 3.5, 4, 5)
+SCAN_STRENGTHS = (1.0, 0.7, 0.5)
+
+
+def scan(tmp, base):
+    rows = []
+    w = (base["t_over_tc"] >= 1.5) & (base["t_over_tc"] <= 3.0)
+    for radius in SCAN_RADII:
+        for strength in SCAN_STRENGTHS:
+            out = os.path.join(tmp, f"scan_{radius}_{strength}")
+            s, summary = run_engine(out, ["output.snapshot_every=0", "tip_faces.ahead=[1.0, 0.0]",
+                                          f"tip_filter.radius_spacings={radius}",
+                                          f"tip_filter.strength={strength}"])
+
+            def at(key, t):
+                return s[key][np.argmin(np.abs(s["t_over_tc"] - t))]
+
+            rows.append(dict(radius_spacings=radius, strength=strength,
+                             alt_stress_3tc=at("tip_alt_stress", 3),
+                             alt_stress_10tc=at("tip_alt_stress", 10),
+                             alt_stress_kj_3tc=at("tip_alt_stress_kj", 3),
+                             alt_stress_kj_10tc=at("tip_alt_stress_kj", 10),
+                             max_change_K_percent=100 * np.max(
+                                 np.abs(s["K_normalised"][w] / base["K_normalised"][w] - 1)),
+                             error_K_percent=summary["errors"]["K_normalised"],
+                             error_K_J_percent=summary["errors"]["K_J_normalised"]))
+    with open(os.path.join(OUT, "tip_mode_scan.csv"), "w", newline="") as f:
+        wr = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+        wr.writeheader()
+        wr.writerows(rows)
+    print("\n| R (Δx) | strength | alt σ_yy 3 / 10 t_c | over K_J 3 / 10 t_c | max ΔK on [1.5, 3] t_c "
+          "| error vs 2×Freund K / K_J |")
+    print("|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['radius_spacings']:g} | {r['strength']:g} | {r['alt_stress_3tc']:.4f} / "
+              f"{r['alt_stress_10tc']:.4f} | {r['alt_stress_kj_3tc']:.4f} / "
+              f"{r['alt_stress_kj_10tc']:.4f} | {r['max_change_K_percent']:.2f} % | "
+              f"{r['error_K_percent']:.3f} % / {r['error_K_J_percent']:.3f} % |")
+
+
 def main():
     tmp = tempfile.mkdtemp(prefix="tsph-tip-")
     series, rows, maps = {}, [], {}
@@ -211,6 +255,7 @@ def main():
     fig.tight_layout()
     fig.savefig(os.path.join(OUT, "tip_mode.png"), dpi=110)
     print("wrote", os.path.join(OUT, "tip_mode.csv"), os.path.join(OUT, "tip_mode.png"))
+    scan(tmp, base)
     refinement(tmp)
 
 
