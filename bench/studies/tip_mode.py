@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Crack-tip mode study (method.md §9, issue 6): `bench/studies/tip_mode.py` (env TSPH_BUILD,
-output docs/stability/tip_mode.{csv,png}, tip_mode_refinement.csv; eight 10 t_c runs and twelve
-under refinement, about 4 min on 2 cores).
+output docs/stability/tip_mode.{csv,png}, tip_mode_refinement.csv, tip_mode_scan.csv; eight
+10 t_c runs, eighteen in the filter scan and twelve under refinement, about 2–4 min on 2 cores).
 
 Runs the Mode-I half model to 10 t_c (cases/stability/crack_half_10tc.toml) untreated and with
 the tip treatments named in RUNS (filters, [tip_faces]), and from their own output:
