@@ -14,8 +14,8 @@ mode `disk`, the scene as written: traction-free "outward" rim, midpoint step-2 
 3. the Courant number: rings 5, four revolutions, C = 0.4, 0.5, 0.6, 0.8;
 4. variants at rings 5, a quarter revolution: κ = 1.4 and 2.2, step-2 geometry at tⁿ, moving
    particles without the Jaumann rate (--no-jaumann);
-5. time.advection = "field": rings 5, 10, 20 for a quarter revolution, and rings 5 for four
-   revolutions at C = 0.8.
+5. time.advection = "field": rings 5, 10, 20 for a quarter revolution, rings 5 for four
+   revolutions at C = 0.8, and a quarter revolution at C = 0.4 and 0.2 (with the trapezoid too).
 
 Writes DIR (default docs/stability/): disk_drift.csv (one row per run), disk_drift.png, and
 disk_drift.md, whose figures are all computed here from the runs' own CSV files.
@@ -104,6 +104,9 @@ def main():
         jobs += [("field", f"rings {n}", dict(rings=n, every=100 * n // 5, sets=field))
                  for n in (5, 10, 20)]
         jobs += [("field", "C 0.8", dict(revolutions=4.0, every=500, sets=field))]
+        for c in (0.4, 0.2):  # a quarter revolution at smaller steps, both advections
+            jobs += [("field", f"quarter C {c}", dict(courant=c, every=int(100 * 0.8 / c), sets=field)),
+                     ("trapezoid", f"quarter C {c}", dict(courant=c, every=int(100 * 0.8 / c)))]
         with cf.ThreadPoolExecutor(2) as ex:
             futures = [ex.submit(spin, g, l, tmp=tmp, **kw) for g, l, kw in jobs]
             results = [f.result() for f in futures]
@@ -239,6 +242,17 @@ quarter of the run) to four: D²_min {fmt(fcour['non_affine_quarter'])} → {fmt
 {fmt(cour[3]['drift_per_step'])} ({cour[3]['drift_per_step'] / fcour['drift_per_step']:.1f} × less),
 max σ/σ_steady {fcour['max_stress_ratio']:.2f}, max |ΔL/L0|
 {fmt(fcour['max_angular_momentum_drift'])} (the scene's {fmt(cour[3]['max_angular_momentum_drift'])}){"" if fcour["completed"] else " (stopped by the guard)"}.
+
+What is left depends on the step: a quarter revolution at rings 5 with smaller steps gives
+D²_min / Δx
+
+{table(["C", "field", "trapezoid (the scene)", "less by"], [(0.8, fres[0], base)] + [(c, by[("field", f"quarter C {c}")], by[("trapezoid", f"quarter C {c}")]) for c in (0.4, 0.2)],
+       [lambda p: str(p[0]), lambda p: fmt(p[1]["non_affine_end"]), lambda p: fmt(p[2]["non_affine_end"]),
+        lambda p: f"{p[2]['non_affine_end'] / p[1]['non_affine_end']:.1f} ×"])}
+
+so with either advection the smaller the step, the larger the drift (from C = 0.8 to 0.4 about
+in proportion to the number of steps, faster below): the lower Courant limit of the Courant
+table above (and of stability.md), which the field advection reduces but does not remove.
 
 ## What this means
 
