@@ -98,28 +98,26 @@ const Summary& get(const std::string& name, int sign, Scheme scheme, const std::
 
 class Tensile : public ::testing::TestWithParam<std::string> {};
 
-// Two sets: regular and quiet in tension. Bar: min d 0.9145 = d0, max noise 0.0039 (the
-// random velocity's own stress, ρc·v ≈ 1 % σ0 at most, decaying), KE never above its start
-// (max ratio 1.0, final 0.011: Lax–Wendroff only dissipates). Plate: min d 0.9011 (d0 0.9021),
-// max noise 0.0024, max KE ratio 1.0, final 0.035.
-TEST_P(Tensile, TwoSetsStayRegularInTension) {
-  const Summary& s = get(GetParam(), +1, Scheme::TwoSet);
+/// Two sets stay regular and quiet: no pair closer than at the start, noise < 1 % σ0, no KE growth.
+void expect_regular(const Summary& s) {
   ASSERT_FALSE(s.failed);
   EXPECT_GT(s.min_d, s.d0 - 0.005) << "particles approached each other";
   EXPECT_LT(s.max_noise, 0.01) << "stress noise relative to σ0";
   EXPECT_LT(s.max_k, 1.01) << "kinetic energy grew";
 }
 
+// Two sets: regular and quiet in tension. Bar: min d 0.9145 = d0, max noise 0.0039 (the
+// random velocity's own stress, ρc·v ≈ 1 % σ0 at most, decaying), KE never above its start
+// (max ratio 1.0, final 0.011: Lax–Wendroff only dissipates). Plate: min d 0.9011 (d0 0.9021),
+// max noise 0.0024, max KE ratio 1.0, final 0.035.
+TEST_P(Tensile, TwoSetsStayRegularInTension) { expect_regular(get(GetParam(), +1, Scheme::TwoSet)); }
+
 // The same with time.advection = "field" (scene.hpp: the particles moved by the velocity field
 // step 2 differentiates). Measured: bar min d 0.914418, final 0.914458 (= d0; the trapezoid's
 // final 0.914938), max noise 0.0039; plate min d 0.902024, final 0.902075 (d0 0.902065; the
 // trapezoid's final 0.903853), max noise 0.0023; KE never above its start.
 TEST_P(Tensile, TwoSetsStayRegularInTensionWithFieldAdvection) {
-  const Summary& s = get(GetParam(), +1, Scheme::TwoSet, "time.advection=\"field\"");
-  ASSERT_FALSE(s.failed);
-  EXPECT_GT(s.min_d, s.d0 - 0.005) << "particles approached each other";
-  EXPECT_LT(s.max_noise, 0.01) << "stress noise relative to σ0";
-  EXPECT_LT(s.max_k, 1.01) << "kinetic energy grew";
+  expect_regular(get(GetParam(), +1, Scheme::TwoSet, "time.advection=\"field\""));
 }
 
 // The response does not depend on the sign of the prestress: the corrected gradient of a

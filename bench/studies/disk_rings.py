@@ -249,11 +249,7 @@ def main():
     run(os.path.join(tmp, "filtered"), 0.8, 0.25, 2,
         ["--set", "tip_filter.tip_m=[0.0, 0.0]", "--set", "tip_filter.radius_spacings=100"])
     fq = [row for row in rings_of(os.path.join(tmp, "filtered")) if row[0] == quarter[0]][0]
-    for k, (d, srr, stt) in fq[2].items():
-        csv_rows.append(dict(run="quarter revolution with the velocity filter over the disk",
-                             courant=0.8, step=fq[0], revolutions=f"{fq[0] * dt / REV:.4f}",
-                             ring=k, uniform_expansion=f"{fq[1]:.6g}", radial_drift_um=f"{d:.6g}",
-                             stress_rr_kPa=f"{srr:.6g}", stress_tt_kPa=f"{stt:.6g}"))
+    csv_rows += ring_rows("quarter revolution with the velocity filter over the disk", 0.8, [fq], dt)
     sep_f = fq[2][RINGS][0] - fq[2][RINGS - 1][0]
     sep_q = quarter[2][RINGS][0] - quarter[2][RINGS - 1][0]
     md.append(f"But the averages do see part of it: the tip filter's velocity low-pass over the "
@@ -313,11 +309,7 @@ def main():
         step, e, per = rows[-1]
         s = per[RINGS][0] - per[RINGS - 1][0]
         seps.append(s)
-        for k, (d, srr, stt) in per.items():
-            csv_rows.append(dict(run=f"eighth revolution, C = {c}", courant=c, step=step,
-                                 revolutions=f"{step * dtc / REV:.4f}", ring=k,
-                                 uniform_expansion=f"{e:.6g}", radial_drift_um=f"{d:.6g}",
-                                 stress_rr_kPa=f"{srr:.6g}", stress_tt_kPa=f"{stt:.6g}"))
+        csv_rows += ring_rows(f"eighth revolution, C = {c}", c, rows[-1:], dtc)
         es.append(e)
         md.append(f"| {c} | {step} | {e:.3g} | "
                   + " | ".join(f"{per[k][0]:.2f}" for k in range(1, RINGS + 1))
@@ -343,11 +335,8 @@ def main():
                                  "--set", f"initial.velocity_y={{ linear = [0.0, {omega!r}, 0.0] }}"])
         step, e, per = rings_of(out)[-1]
         by_omega[omega] = (e, per[RINGS][0] - per[RINGS - 1][0])
-        for k, (d, srr, stt) in per.items():
-            csv_rows.append(dict(run=f"eighth revolution at Ω = 10, Ω = {omega}", courant=0.8,
-                                 step=step, revolutions=f"{step * dt / REV:.4f}", ring=k,
-                                 uniform_expansion=f"{e:.6g}", radial_drift_um=f"{d:.6g}",
-                                 stress_rr_kPa=f"{srr:.6g}", stress_tt_kPa=f"{stt:.6g}"))
+        csv_rows += ring_rows(f"eighth revolution at Ω = 10, Ω = {omega}", 0.8,
+                              [(step, e, per)], dt)
     for omega, (e, sep) in by_omega.items():
         md.append(f"| {omega:g} | {e:.3g} | {sep:.2f} | {sep / by_omega[10.0][1]:.3f} |")
     md.append("")

@@ -102,6 +102,17 @@ def run_engine(out, sets):
     return {k: np.array([float(r[k]) for r in data]) for k in data[0]}, summary
 
 
+def at(s, key, t):
+    """Column `key` of a run's sif.csv columns `s` at the sample nearest t / t_c = t."""
+    return s[key][np.argmin(np.abs(s["t_over_tc"] - t))]
+
+
+def max_change(s, base, key="K_normalised"):
+    """The largest relative change of `key` against the run `base` on [1.5, 3] t_c, in %."""
+    w = (base["t_over_tc"] >= 1.5) & (base["t_over_tc"] <= 3.0)
+    return 100 * np.max(np.abs(s[key][w] / base[key][w] - 1))
+
+
 def refinement(tmp):
     """The mode under refinement (no snapshots): one row per spacing and treatment."""
     rows = []
@@ -112,24 +123,17 @@ def refinement(tmp):
             s, summary = run_engine(out, [f"particles.count={count}", "output.snapshot_every=0"]
                                     + sets)
             e = summary["errors"]
-
-            def at(key, t):
-                return s[key][np.argmin(np.abs(s["t_over_tc"] - t))]
-
             base = s if base is None else base  # REFINE_RUNS starts with the untreated run
-            w = (base["t_over_tc"] >= 1.5) & (base["t_over_tc"] <= 3.0)
-            dk = 100 * np.max(np.abs(s["K_normalised"][w] / base["K_normalised"][w] - 1))
-
-            rows.append(dict(spacing_m=dx, run=name, alt_stress_3tc=at("tip_alt_stress", 3),
-                             alt_stress_10tc=at("tip_alt_stress", 10),
-                             alt_stress_kj_3tc=at("tip_alt_stress_kj", 3),
-                             alt_stress_kj_10tc=at("tip_alt_stress_kj", 10),
-                             alt_opening_3tc=at("tip_alt_opening", 3),
-                             alt_opening_10tc=at("tip_alt_opening", 10),
-                             near_tip_stress_10tc=at("near_tip_stress_normalised", 10),
-                             amplitude_over_sigma0_10tc=at("tip_alt_stress", 10)
-                             * at("near_tip_stress_normalised", 10),
-                             max_change_K_percent=dk,
+            rows.append(dict(spacing_m=dx, run=name, alt_stress_3tc=at(s, "tip_alt_stress", 3),
+                             alt_stress_10tc=at(s, "tip_alt_stress", 10),
+                             alt_stress_kj_3tc=at(s, "tip_alt_stress_kj", 3),
+                             alt_stress_kj_10tc=at(s, "tip_alt_stress_kj", 10),
+                             alt_opening_3tc=at(s, "tip_alt_opening", 3),
+                             alt_opening_10tc=at(s, "tip_alt_opening", 10),
+                             near_tip_stress_10tc=at(s, "near_tip_stress_normalised", 10),
+                             amplitude_over_sigma0_10tc=at(s, "tip_alt_stress", 10)
+                             * at(s, "near_tip_stress_normalised", 10),
+                             max_change_K_percent=max_change(s, base),
                              error_K_percent=e["K_normalised"],
                              error_K_J_percent=e["K_J_normalised"]))
     with open(os.path.join(OUT, "tip_mode_refinement.csv"), "w", newline="") as f:
@@ -157,24 +161,18 @@ SCAN_STRENGTHS = (1.0, 0.7, 0.5)
 
 def scan(tmp, base):
     rows = []
-    w = (base["t_over_tc"] >= 1.5) & (base["t_over_tc"] <= 3.0)
     for radius in SCAN_RADII:
         for strength in SCAN_STRENGTHS:
             out = os.path.join(tmp, f"scan_{radius}_{strength}")
             s, summary = run_engine(out, ["output.snapshot_every=0", "tip_faces.ahead=[1.0, 0.0]",
                                           f"tip_filter.radius_spacings={radius}",
                                           f"tip_filter.strength={strength}"])
-
-            def at(key, t):
-                return s[key][np.argmin(np.abs(s["t_over_tc"] - t))]
-
             rows.append(dict(radius_spacings=radius, strength=strength,
-                             alt_stress_3tc=at("tip_alt_stress", 3),
-                             alt_stress_10tc=at("tip_alt_stress", 10),
-                             alt_stress_kj_3tc=at("tip_alt_stress_kj", 3),
-                             alt_stress_kj_10tc=at("tip_alt_stress_kj", 10),
-                             max_change_K_percent=100 * np.max(
-                                 np.abs(s["K_normalised"][w] / base["K_normalised"][w] - 1)),
+                             alt_stress_3tc=at(s, "tip_alt_stress", 3),
+                             alt_stress_10tc=at(s, "tip_alt_stress", 10),
+                             alt_stress_kj_3tc=at(s, "tip_alt_stress_kj", 3),
+                             alt_stress_kj_10tc=at(s, "tip_alt_stress_kj", 10),
+                             max_change_K_percent=max_change(s, base),
                              error_K_percent=summary["errors"]["K_normalised"],
                              error_K_J_percent=summary["errors"]["K_J_normalised"]))
     with open(os.path.join(OUT, "tip_mode_scan.csv"), "w", newline="") as f:
@@ -201,18 +199,12 @@ def main():
         maps[name] = highpass_map(os.path.join(out, "snapshots", snaps[-1]))
         rows.append((name, " ".join("--set " + s for s in sets), summary))
     base = series["untreated"]
-    w = (base["t_over_tc"] >= 1.5) & (base["t_over_tc"] <= 3.0)
-
-    def at(s, key, t):
-        return s[key][np.argmin(np.abs(s["t_over_tc"] - t))]
-
     print("| run | alt σ_yy 3 t_c / 10 t_c | over K_J 3 / 10 t_c | alt opening 3 / 10 t_c | "
           "old tip_mode_stress 10 t_c | max ΔK, ΔK_J on [1.5, 3] t_c | error vs Freund K / K_J |")
     print("|---|---|---|---|---|---|---|")
     for name, sets, summary in rows:
         s = series[name]
-        dk = 100 * np.max(np.abs(s["K_normalised"][w] / base["K_normalised"][w] - 1))
-        dkj = 100 * np.max(np.abs(s["K_J_normalised"][w] / base["K_J_normalised"][w] - 1))
+        dk, dkj = max_change(s, base), max_change(s, base, "K_J_normalised")
         e = summary["errors"]
         print(f"| {name} (`{sets or 'none'}`) | {at(s, 'tip_alt_stress', 3):.4f} / "
               f"{at(s, 'tip_alt_stress', 10):.4f} | {at(s, 'tip_alt_stress_kj', 3):.4f} / "
