@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Crack-tip mode study (method.md §9, issue 6): `bench/studies/tip_mode.py` (env TSPH_BUILD,
-output docs/stability/tip_mode.{csv,png}, tip_mode_refinement.csv, tip_mode_scan.csv; eight
-10 t_c runs, eighteen in the filter scan and twelve under refinement, about 2–4 min on 2 cores).
+output docs/stability/tip_mode.{csv,png}, tip_mode_refinement.csv, tip_mode_scan.csv; nine
+10 t_c runs, eighteen in the filter scan and eighteen under refinement, about 20 min on 2
+cores, 15 of them the three runs at 0.00625 m).
 
 Runs the Mode-I half model to 10 t_c (cases/stability/crack_half_10tc.toml) untreated and with
 the tip treatments named in RUNS (filters, [tip_faces]), and from their own output:
@@ -13,8 +14,9 @@ the tip treatments named in RUNS (filters, [tip_faces]), and from their own outp
   where the mode lives → tip_mode.png (right);
 - [tip_faces] + the velocity filter over its radius and strength (SCAN_RADII, SCAN_STRENGTHS)
   → tip_mode_scan.csv and a printed table;
-- the mode under refinement (REFINE: 0.05, 0.025, 0.0125 m; untreated, filtered, tip faces, tip
-  faces + stress-increment filter) → tip_mode_refinement.csv and a second printed table.
+- the mode under refinement (REFINE: 0.05, 0.025, 0.0125, 0.00625 m; untreated, filtered, tip
+  faces, tip faces + stress-increment filter, the filter behind the tip; FINEST_RUNS at
+  0.00625 m) → tip_mode_refinement.csv and a second printed table.
 Needs /usr/bin/python3 with numpy, matplotlib and VTK (python3-vtk9).
 """
 import csv
@@ -41,6 +43,8 @@ TIP, DX = (5.0, 0.0), 0.05
 # [tip_faces] with the filter on both fields, the stress by its change over each step.
 FACES_INCREMENT = ["tip_faces.ahead=[1.0, 0.0]", "tip_filter.radius_spacings=3",
                    'tip_filter.fields="both"', "tip_filter.stress_increment=true"]
+# The filter on both fields (the stress itself) behind the tip only (side = "behind").
+BEHIND = ["tip_filter.radius_spacings=3", 'tip_filter.fields="both"', 'tip_filter.side="behind"']
 RUNS = {
     "untreated": [],
     "velocity filter R=3Δx": ["tip_filter.radius_spacings=3"],
@@ -50,15 +54,21 @@ RUNS = {
     "tip faces": ["tip_faces.ahead=[1.0, 0.0]"],
     "tip faces + velocity filter R=3Δx": ["tip_faces.ahead=[1.0, 0.0]", "tip_filter.radius_spacings=3"],
     "tip faces + velocity and stress-increment filter R=3Δx": FACES_INCREMENT,
+    "velocity+stress filter behind the tip R=3Δx": BEHIND,
 }
-# Refinement: the scene at 0.05, 0.025 and 0.0125 m, untreated, with the R = 3Δx velocity filter
-# (its radius is in spacings, the mode's fit windows too), with [tip_faces] and with [tip_faces]
-# + the stress-increment filter → tip_mode_refinement.csv (ΔK against the untreated run at the
-# same spacing).
-REFINE = {0.05: "[201, 41]", 0.025: "[401, 81]", 0.0125: "[801, 161]"}
+# Refinement: the scene at 0.05, 0.025, 0.0125 and 0.00625 m (FINEST: three runs), untreated, with the R = 3Δx velocity filter
+# (its radius is in spacings, the mode's fit windows too), with [tip_faces], with [tip_faces]
+# + the stress-increment filter and with the filter behind the tip at strength 0.75 →
+# tip_mode_refinement.csv (ΔK against the untreated run at the same spacing).
+REFINE = {0.05: "[201, 41]", 0.025: "[401, 81]", 0.0125: "[801, 161]", 0.00625: "[1601, 321]"}
 REFINE_RUNS = {"untreated": [], "velocity filter R=3Δx": ["tip_filter.radius_spacings=3"],
                "tip faces": ["tip_faces.ahead=[1.0, 0.0]"],
-               "tip faces + velocity and stress-increment filter R=3Δx": FACES_INCREMENT}
+               "tip faces + velocity and stress-increment filter R=3Δx": FACES_INCREMENT,
+               "velocity+stress filter behind the tip R=3Δx, strength 0.75":
+                   BEHIND + ["tip_filter.strength=0.75"]}
+# At 0.00625 m (514k particles, about 5 min a run) only these (the untreated run first).
+FINEST, FINEST_RUNS = 0.00625, ("untreated", "tip faces",
+                                "tip faces + velocity and stress-increment filter R=3Δx")
 
 
 def read_vtp(path):
@@ -119,6 +129,8 @@ def refinement(tmp):
     for dx, count in REFINE.items():
         base = None
         for name, sets in REFINE_RUNS.items():
+            if dx == FINEST and name not in FINEST_RUNS:
+                continue
             out = os.path.join(tmp, f"refine_{dx}_{len(rows)}")
             s, summary = run_engine(out, [f"particles.count={count}", "output.snapshot_every=0"]
                                     + sets)

@@ -843,7 +843,7 @@ TipFilterOptions parse_tip_filter(const TableReader& root, int dim,
   if (!root.has("tip_filter")) return o;
   const TableReader r(root.context(), root.subtable("tip_filter"), "tip_filter",
                       {"tip_m", "radius_spacings", "every", "strength", "fields",
-                       "stress_increment"});
+                       "stress_increment", "side", "ahead"});
   if (dim != 2) r.fail("radius_spacings", "the tip filter needs a 2D (rectangle) scene");
   o.enabled = true;
   if (r.has("tip_m")) {
@@ -879,6 +879,35 @@ TipFilterOptions parse_tip_filter(const TableReader& root, int dim,
   if (o.stress_increment && o.every != 1)
     r.fail("stress_increment",
            "filters each step's change: needs every = 1, got every = " + std::to_string(o.every));
+  const std::string side = r.string("side", "all");
+  if (side != "all" && side != "behind")
+    r.fail("side", "must be \"all\" or \"behind\", got " + quoted(side));
+  o.behind_only = side == "behind";
+  if (r.has("ahead") && !o.behind_only)
+    r.fail("ahead", "is the direction that side = \"behind\" needs; this filter has side = \"all\"");
+  if (o.behind_only) {
+    if (r.has("ahead") && !r.has("tip_m"))
+      r.fail("ahead", "the tips come from [[crack]] or [sif], which give their direction; name "
+                      "a tip with tip_m to set it");
+    if (r.has("ahead")) {
+      const auto a = r.numbers("ahead", 2, " ([ax, ay])");
+      const double n = std::hypot(a[0], a[1]);
+      if (!(std::abs(n - 1) < 1e-9))
+        r.fail("ahead", "must be a unit vector, got [" + fmt(a[0]) + ", " + fmt(a[1]) + "]");
+      o.ahead.push_back({a[0], a[1]});
+    } else if (r.has("tip_m") || cracks.empty()) {
+      if (!sif.enabled)
+        r.fail("ahead", "missing; side = \"behind\" with tip_m and no [sif] table needs the "
+                        "direction into the ligament");
+      o.ahead.push_back(sif.ahead);
+    } else {
+      for (const auto& k : cracks) {
+        const double dx = k.tip[0] - k.mouth[0], dy = k.tip[1] - k.mouth[1];
+        const double n = std::hypot(dx, dy);
+        o.ahead.push_back({dx / n, dy / n});
+      }
+    }
+  }
   return o;
 }
 

@@ -153,6 +153,15 @@
 //                                             takes out is taken once, where filtering σ every
 //                                             step smooths the singular profile again and again.
 //                                             Needs fields = "stress" or "both" and every = 1
+//   side = "all"                              ["all"] "behind": only the particles behind the
+//                                             tip ((x − tip)·ahead < −Δx/4: the tip's own column
+//                                             and the ligament ahead are left alone). Not a
+//                                             treatment of the mode: with the stress filtered it
+//                                             inflates the near-tip field and does not converge
+//                                             (docs/stability/tip_mode.md, "Behind the tip only")
+//   ahead = [1, 0]                            [each [[crack]]'s mouth → tip, else sif.ahead]
+//                                             unit vector into the ligament, with side =
+//                                             "behind" and tip_m
 //
 //   [tip_faces]                               [none] the traction-free crack faces reach the
 //                                             tip (method.md §9, the tip mode): in step 1 a cell
@@ -339,6 +348,8 @@ struct TipFilterOptions {
   double strength = 1;
   bool velocity = true, stress = false;
   bool stress_increment = false;  // filter the stress's change over each step (every = 1)
+  bool behind_only = false;       // side = "behind": only particles behind the tip
+  std::vector<std::array<double, 2>> ahead;  // per tip: unit vector into the ligament
 };
 
 /// The crack faces reaching the tip in step 1 (method.md §9); see the doc comment above.
