@@ -332,7 +332,7 @@ TEST(TipMode, BehindTheTipFilterFlattersTheFitAndDoesNotConverge) {
                 untreated_kj[k], 100 * dk);
     // The fit's σ_near overshoots K_J's: the fit-normalised figure flatters the treatment.
     EXPECT_GT(over_kj[k], 1.5 * b.at(b.alt_stress, 10));
-    EXPECT_LT(base.at(base.alt_stress_kj, 10), 1.0 * base.at(base.alt_stress, 10));
+    EXPECT_LT(base.at(base.alt_stress_kj, 10), base.at(base.alt_stress, 10));
   }
   EXPECT_GT(over_kj[1], 1.3 * over_kj[0]) << "the mode over K_J no longer grows under refinement";
   EXPECT_LT(untreated_kj[1], 1.1 * untreated_kj[0]);
@@ -340,7 +340,7 @@ TEST(TipMode, BehindTheTipFilterFlattersTheFitAndDoesNotConverge) {
 
 // Issue 6's target, met under refinement: [tip_faces] + the stress-increment filter at an eighth
 // of the scene's spacing, 0.00625 m (1601 × 321 particles; ctest unit_tip_mode_fine, label
-// "long", about 10 min on 2 cores). ΔK on [1.5, 3] t_c falls about as Δx (3.25 / 2.35 / 1.04 %
+// "long", about 6 min on 2 cores). ΔK on [1.5, 3] t_c falls about as Δx (3.25 / 2.35 / 1.04 %
 // at 0.05 / 0.025 / 0.0125 m) while the mode stays below 0.05. Measured at 0.00625 m: alternating
 // σ_yy 0.0430 / 0.0301 at 3 / 10 t_c, over K_J 0.0403 / 0.0359; K change 0.41 %, K_J 0.11 %;
 // error vs 2 × Freund K 1.065 %, K_J 0.012 %.

@@ -786,9 +786,8 @@ class Solver {
       }
       return bits;
     };
-    const auto no_sides = std::vector<std::array<double, 2>>{};
     tip_filter_ = TipFilter<Dim, Scalar, Mem>::plan(
-        o.tips, o.behind_only ? o.ahead : no_sides, 0.25 * scene.min_spacing(),
+        o.tips, o.ahead, 0.25 * scene.min_spacing(),
         scene.tip_filter_radius(), o.strength, o.every, o.velocity,
         o.stress, o.stress_increment, init.x, init.y, virt_.size(), keep_bits);
   }
