@@ -901,11 +901,7 @@ TipFilterOptions parse_tip_filter(const TableReader& root, int dim,
                         "direction into the ligament");
       o.ahead.push_back(sif.ahead);
     } else {
-      for (const auto& k : cracks) {
-        const double dx = k.tip[0] - k.mouth[0], dy = k.tip[1] - k.mouth[1];
-        const double n = std::hypot(dx, dy);
-        o.ahead.push_back({dx / n, dy / n});
-      }
+      for (const auto& k : cracks) o.ahead.push_back(k.direction());
     }
   }
   return o;
@@ -945,7 +941,7 @@ TipFacesOptions parse_tip_faces(const TableReader& root, int dim, const KernelOp
       r.fail("ahead", "the [[crack]] tables give each tip's direction; name a tip with tip_m to "
                       "set it");
     for (const auto& k : cracks) {
-      const double dx = k.tip[0] - k.mouth[0], dy = k.tip[1] - k.mouth[1];
+      const auto [dx, dy] = k.direction();
       o.tips.push_back(k.tip);
       o.ahead.push_back(std::abs(dx) >= std::abs(dy) ? std::array<double, 2>{dx > 0 ? 1.0 : -1.0, 0.0}
                                                      : std::array<double, 2>{0.0, dy > 0 ? 1.0 : -1.0});

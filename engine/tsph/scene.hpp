@@ -194,6 +194,7 @@
 //   freund:         multiplier = 1 (2 for the half model), window_tc = [1.5, 3.0]
 //                   Freund's K(t) for a step load on a semi-infinite crack, needs [sif]
 #include <array>
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -326,6 +327,11 @@ struct VirtualOptions {
 struct Crack {
   std::array<double, 2> mouth{0, 0}, tip{0, 0};
   double tol = -1;  // < 0: a quarter of the smallest spacing
+  /// Unit vector from the mouth to the tip: the direction into the ligament.
+  std::array<double, 2> direction() const {
+    const double dx = tip[0] - mouth[0], dy = tip[1] - mouth[1], n = std::hypot(dx, dy);
+    return {dx / n, dy / n};
+  }
 };
 
 struct SifOptions {
