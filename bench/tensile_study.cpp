@@ -107,9 +107,11 @@ int disk(const std::string& src, const std::string& path, int every,
          bool no_edge) {
   Scene scene = load_scene(src + "/cases/stability/spinning_disk.toml", ov);
   if (zero_edge || free_edge || no_edge) scene.boundaries.clear();
+  scene.allow_open_edges = zero_edge || free_edge || no_edge;  // the variants' own edges, below
   InitialState init = build_initial_state(scene);
   if (zero_edge) {
     add_zero_stress_edge(scene, init, disk_edge(scene, init));
+    scene.allow_open_edges = false;  // σ = 0 at every rim particle holds the edge
     init = build_initial_state(scene);
     free_edge = false;
   }

@@ -158,9 +158,11 @@ enum class Edge { Scene, None, Zero };
 DiskRun spin(const std::vector<std::string>& ov, Edge edge, long steps, int every) {
   Scene scene = load_scene(DISK, ov);
   if (edge != Edge::Scene) scene.boundaries.clear();
+  scene.allow_open_edges = edge != Edge::Scene;  // None: on purpose; Zero: until its groups exist
   InitialState init = build_initial_state(scene);
   if (edge == Edge::Zero) {
     add_zero_stress_edge(scene, init, disk_edge(scene, init));
+    scene.allow_open_edges = false;  // σ = 0 at every rim particle holds the edge
     init = build_initial_state(scene);
   }
   DiskRun run;

@@ -38,6 +38,7 @@ tsph::Scene rotating_plate(bool jaumann) {
   // v = Ω × (x − c) = Ω (−(y − cy), x − cx)
   s.initial[int(Component::VelocityX)] = linear(OMEGA * CY, 0, -OMEGA);
   s.initial[int(Component::VelocityY)] = linear(-OMEGA * CX, OMEGA, 0);
+  s.allow_open_edges = true;  // no edge condition, on purpose: the interior turns as a rigid body
   return s;
 }
 

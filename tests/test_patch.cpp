@@ -51,6 +51,7 @@ Scene plate(tsph::MaterialModel model) {
   s.particles.seed = 17;
   s.kernel = {2.4, tsph::FiChoice::LinearExact, true};
   s.time.dt = 0.5 * DX / s.material.wave_speed();
+  s.allow_open_edges = true;  // patch tests: a step or a few, the edges held by the test or open
   return s;
 }
 

@@ -487,6 +487,7 @@ using tsph::testing::linear;
 TEST(BoundaryPower, PlateUniformStressLinearVelocityIsExact) {
   Scene s = plate_scene(tsph::FiChoice::LinearExact);
   s.boundaries.clear();
+  s.allow_open_edges = true;  // no run: one evaluation of the boundary power
   const double a = 0.3, b = -0.7, d = 1.1, sxx = 5, syy = -2, sxy = 3;
   s.initial[int(Component::VelocityX)] = linear(0.4, a, d);
   s.initial[int(Component::VelocityY)] = linear(-0.2, 0.5, b);
@@ -505,6 +506,7 @@ TEST(BoundaryPower, PlateUniformStressLinearVelocityIsExact) {
 TEST(BoundaryPower, BarUniformStressLinearVelocityIsExact) {
   Scene s = bar_scene(tsph::FiChoice::LinearExact);
   s.boundaries.clear();
+  s.allow_open_edges = true;  // no run: one evaluation of the boundary power
   s.initial[int(Component::VelocityX)] = linear(0.1, 0.25, 0);
   s.initial[int(Component::StressXX)] = linear(-4, 0, 0);
   const auto init = tsph::build_initial_state(s);

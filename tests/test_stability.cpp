@@ -462,4 +462,109 @@ TEST(CrackTip, HalfModelTenCrackTimes) {
   EXPECT_LE(max_mode_opening, 1.5);
 }
 
+// ---- Open edges: refused, and what they do when allowed ---------------------------------------
+
+/// The plane-wave strip (plane_wave.toml) without its top and bottom rollers: edges with no
+/// condition at all.
+tsph::Scene open_strip(const std::vector<std::string>& overrides) {
+  tsph::Scene s = tsph::load_scene(scene_path("plane_wave"), overrides);
+  auto& b = s.boundaries;
+  b.erase(std::remove_if(b.begin(), b.end(),
+                         [](const auto& g) { return g.name == "top" || g.name == "bottom"; }),
+          b.end());
+  return s;
+}
+
+std::string refusal(const tsph::Scene& scene) {
+  try {
+    tsph::build_initial_state(scene);
+  } catch (const tsph::SceneError& e) {
+    EXPECT_EQ(e.key, "boundary");
+    return e.what();
+  }
+  return "";
+}
+
+TEST(OpenEdges, RefusedNamingTheParticleAndWhatIsMissing) {
+  // Every condition is a Dirichlet prescription (method.md §5): an edge without one is not
+  // free. build_initial_state refuses it unless the scene says allow_open_edges = true.
+  const std::string m = refusal(open_strip({}));
+  EXPECT_NE(m.find("neither velocity_y nor stress_yy (across the edge)"), std::string::npos) << m;
+  EXPECT_NE(m.find("allow_open_edges"), std::string::npos) << m;
+  // Held across but not along: the top and bottom with σ_yy = 0 only.
+  tsph::Scene half = tsph::load_scene(scene_path("plane_wave"));
+  for (auto& g : half.boundaries)
+    if (g.name == "top" || g.name == "bottom")
+      g.prescribed = {{tsph::Component::StressYY, tsph::TimeFunction{}}};
+  const std::string along = refusal(half);
+  EXPECT_NE(along.find("neither velocity_x nor stress_xy (along the edge)"), std::string::npos)
+      << along;
+  // A curved edge with no group: only "outward", both velocities or all stresses hold it.
+  tsph::Scene disk = tsph::load_scene(scene_path("spinning_disk"));
+  disk.boundaries.clear();
+  const std::string inclined = refusal(disk);
+  EXPECT_NE(inclined.find("inclined edge"), std::string::npos) << inclined;
+  // 1D: the end of a bar.
+  tsph::Scene bar = tsph::load_scene(scene_path("shock_bar_strong"));
+  bar.boundaries.pop_back();
+  const std::string end = refusal(bar);
+  EXPECT_NE(end.find("neither velocity_x nor stress_xx"), std::string::npos) << end;
+  // Allowed, each builds; every case of cases/stability and the crack models (their tips, where
+  // the faces end, are exempt) build as they are.
+  for (tsph::Scene* s : {&disk, &bar}) {
+    s->allow_open_edges = true;
+    EXPECT_NO_THROW(tsph::build_initial_state(*s));
+  }
+  for (const char* name : {"plane_wave", "spinning_disk", "tensile_plate", "tensile_bar",
+                           "crack_half_10tc", "crack_model_f_10tc", "shock_bar_graded",
+                           "vibrating_bar_long"})
+    EXPECT_NO_THROW(tsph::build_initial_state(tsph::load_scene(scene_path(name)))) << name;
+}
+
+TEST(OpenEdges, StripWithOpenEdgesIsStoppedByTheStrainGuard) {
+  // Failure shown, and caught: the strip with open top and bottom, allowed. The unstable mode
+  // grows at the edges next to the driven one, so the boundaries' unsigned work grows with it and
+  // the runaway-energy bound (10 × (E(0) + ∫|P| dt)) does not stop it: without the strain guard
+  // it ran to the end with E = 1.9e81 J/m. The strain guard (run_impl.hpp, 100 %) stops it.
+  for (const char* kappa : {"2.4", "1.4"}) {
+    tsph::Scene s = open_strip({std::string("kernel.support_ratio=") + kappa});
+    s.allow_open_edges = true;
+    const auto r = run(s, std::string("open_strip_k") + kappa);
+    std::cout << "[ measured ] open strip, κ " << kappa << ": " << r.status << " after "
+              << r.steps << " steps: " << r.message.substr(0, 120) << "\n";
+    EXPECT_EQ(r.status, "failed") << kappa;
+    EXPECT_NE(r.message.find("runaway strain"), std::string::npos) << r.message;
+  }
+  // The same strip held (the scene): completes, as UnevenParticles and the stability map show.
+  const auto held = run(tsph::load_scene(scene_path("plane_wave")), "held_strip");
+  EXPECT_EQ(held.status, "ok") << held.message;
+}
+
+TEST(OpenEdges, BarWithAnOpenEndAbsorbsTheWave) {
+  // 1D: the shock bar (cases/shock_bar.toml: κ = 1.2, C = 1, fixed particles) to 0.1 s, ten
+  // round trips, its right end open (allowed) against σ_xx = 0 there (free). The open end is
+  // not free: the wave leaves the bar.
+  double end_energy[2];
+  for (const bool open : {true, false}) {
+    tsph::Scene s = tsph::load_scene(std::string(TSPH_SOURCE_DIR) + "/cases/shock_bar.toml",
+                                     {"time.end_s=0.1"});
+    tsph::BoundaryGroup& right = s.boundaries.back();
+    ASSERT_EQ(right.name, "right");
+    if (open) {
+      s.boundaries.pop_back();
+      s.allow_open_edges = true;
+    } else {
+      right.prescribed = {{tsph::Component::StressXX, tsph::TimeFunction{}}};
+    }
+    const std::string dir = open ? "open_bar" : "free_bar";
+    const auto r = run(s, dir);
+    ASSERT_EQ(r.status, "ok") << r.message;
+    end_energy[open] = read_csv(out_dir(dir) / "energy.csv")["total"].back();
+  }
+  std::cout << "[ measured ] energy at 0.1 s: open end " << end_energy[1] << " J, free end "
+            << end_energy[0] << " J\n";
+  EXPECT_LT(end_energy[1], 1e-6 * end_energy[0]);
+  EXPECT_GT(end_energy[0], 0.5 * 1e5);  // the free end keeps about what the pulse put in
+}
+
 }  // namespace

@@ -4,9 +4,11 @@
 #include <cmath>
 #include <limits>
 #include <cstdint>
+#include <cstdio>
 #include <map>
 #include <numeric>
 #include <random>
+#include <set>
 #include <stdexcept>
 
 namespace tsph {
@@ -96,6 +98,82 @@ std::pair<int, double> nearest_particle(const InitialState& init, std::array<dou
   }
   return best;
 }
+
+namespace {
+/// Open edges (scene.hpp allow_open_edges). 1D: both ends of the line need velocity_x or
+/// stress_xx. 2D: every real particle on the boundary of the cells must be held across each of
+/// its boundary edges (v_n or σ_nn prescribed) and along it (v_t or σ_nt): by an "outward"
+/// traction edge, by both velocities, by all three stresses, or, on an axis-aligned edge, by one
+/// of each pair. Crack tips are exempt (the faces end there, §5.7).
+/// Throws SceneError naming the first particle that is not, its edge's normal and what is missing.
+void check_edges_held(const Scene& scene, const InitialState& s) {
+  const auto bit = [](Component c) { return 1 << int(c); };
+  const auto mask_of = [&](int p) {
+    const int c = s.combination[std::size_t(p)];
+    return c >= 0 ? s.combinations[std::size_t(c)].mask : 0;
+  };
+  if (s.dim == 1) {  // the two ends of the line: v or σ
+    std::map<int, int> uses;
+    for (const auto& c : s.mesh.cells) ++uses[c[0]], ++uses[c[1]];
+    for (const auto& [p, n] : uses)
+      if (n == 1 && !(mask_of(p) & (bit(Component::VelocityX) | bit(Component::StressXX))))
+        throw SceneError(scene.file, 0, "boundary",
+                         "the end particle " + std::to_string(p) + " at x = " +
+                             std::to_string(s.x[std::size_t(p)]) +
+                             " has neither velocity_x nor stress_xx prescribed. Every condition "
+                             "is a Dirichlet prescription (method.md §5): an end without one is "
+                             "not free (it absorbs the waves that reach it). For a free end add "
+                             "a group with stress_xx = 0; set allow_open_edges = true to run it "
+                             "as it is");
+    return;
+  }
+  std::set<int> tips;
+  for (const auto& c : scene.cracks) tips.insert(nearest_particle(s, c.tip).first);
+  std::set<std::pair<int, int>> edges;
+  for (const auto& c : s.mesh.cells)
+    for (int q = 0; q < 3; ++q) edges.insert({c[q], c[(q + 1) % 3]});
+  for (const auto& [a, b] : edges) {
+    if (edges.count({b, a})) continue;  // an interior edge
+    const double ex = s.x[b] - s.x[a], ey = s.y[b] - s.y[a], len = std::hypot(ex, ey);
+    const double nx = ey / len, ny = -ex / len;  // outward: the cells are counter-clockwise
+    for (const int p : {a, b}) {
+      if (tips.count(p)) continue;
+      const int c = s.combination[std::size_t(p)];
+      const int m = mask_of(p);
+      if (c >= 0 && s.combinations[std::size_t(c)].traction_axis == BoundaryCombination::OUTWARD)
+        continue;
+      const bool vx = m & bit(Component::VelocityX), vy = m & bit(Component::VelocityY);
+      const bool sxx = m & bit(Component::StressXX), syy = m & bit(Component::StressYY);
+      const bool sxy = m & bit(Component::StressXY);
+      if ((vx && vy) || (sxx && syy && sxy)) continue;
+      std::string missing;
+      const double axis_tol = 1e-6;
+      if (std::abs(ny) < axis_tol) {  // normal ±x
+        if (!vx && !sxx) missing = "neither velocity_x nor stress_xx (across the edge)";
+        else if (!vy && !sxy) missing = "neither velocity_y nor stress_xy (along the edge)";
+      } else if (std::abs(nx) < axis_tol) {  // normal ±y
+        if (!vy && !syy) missing = "neither velocity_y nor stress_yy (across the edge)";
+        else if (!vx && !sxy) missing = "neither velocity_x nor stress_xy (along the edge)";
+      } else {
+        missing = "an inclined edge held neither by traction_normal = \"outward\" nor by both "
+                  "velocities nor by all three stresses";
+      }
+      if (missing.empty()) continue;
+      char where[160];
+      std::snprintf(where, sizeof where, "real particle %d at (%g, %g), on an edge of outward "
+                    "normal (%.3g, %.3g), has ", p, s.x[std::size_t(p)], s.y[std::size_t(p)],
+                    nx, ny);
+      throw SceneError(
+          scene.file, 0, "boundary",
+          std::string(where) + missing +
+              " prescribed. Every condition is a Dirichlet prescription (method.md §5): an edge "
+              "without one is not free, and such edges are unstable. For a free edge add a group "
+              "with traction_normal (and stress_nn = stress_nt = 0, or the axis stresses = 0); "
+              "set allow_open_edges = true to run it as it is");
+    }
+  }
+}
+}  // namespace
 
 InitialState build_initial_state(const Scene& scene) {
   InitialState s;
@@ -313,6 +391,7 @@ InitialState build_initial_state(const Scene& scene) {
   if (scene.particles.order != ParticleOrder::Layout)
     reorder_particles(s, scene.particles.order, scene.kernel.support_ratio * scene.min_spacing(),
                       scene.particles.seed);
+  if (!scene.allow_open_edges) check_edges_held(scene, s);  // after the reordering: output indices
   return s;
 }
 

@@ -23,6 +23,10 @@ namespace tsph::detail {
 
 /// Above these the run warns that the scene seems to need moving-particles / jaumann.
 constexpr double STRAIN_WARNING = 0.01;            // 1 % strain
+/// Strain guard: a small-strain linear elastic run past 100 % strain has blown up, whatever the
+/// energy balance says (an unstable mode at a driven edge feeds the boundaries' work as well:
+/// tests/test_stability.cpp, OpenEdges).
+constexpr double STRAIN_FAILURE = 1.0;
 constexpr double ROTATION_WARNING_RAD = M_PI / 180;  // 1 degree
 /// Runaway bound: the total energy may reach ENERGY_FACTOR × (initial energy + the work the
 /// boundaries did, counted unsigned), where the boundaries' work is known (method.md §7).
@@ -296,6 +300,18 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
                      runaway_advice(scene, scene.material.wave_speed() * dt / init.min_spacing));
   };
 
+  auto strain_guard = [&]() {
+    const auto [i, e] = solver.most_strained();
+    if (!(e > STRAIN_FAILURE)) return;
+    throw RunFailure("runaway strain at step " + std::to_string(solver.step_count()) + " (t = " +
+                     std::to_string(solver.time()) + " s): the strain De⁻¹σ reaches " +
+                     std::to_string(100 * e) + " % at real particle " + std::to_string(i) +
+                     " at (" + std::to_string(init.x[i]) + ", " + std::to_string(init.y[i]) +
+                     ") initially, above the " + std::to_string(int(100 * STRAIN_FAILURE)) +
+                     " % no linear elastic run reaches. " +
+                     runaway_advice(scene, scene.material.wave_speed() * dt / init.min_spacing));
+  };
+
   // The scene may need an effect it left out: say so once, with the measured value.
   bool warned_strain = false, warned_rotation = false;
   auto effect_warnings = [&]() {
@@ -401,6 +417,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
       if ((guard_every > 0 && k % guard_every == 0) || k == steps) {
         solver.check_finite();
         energy_guard();
+        strain_guard();
         effect_warnings();
       }
       if (o.probe_every > 0 && k % o.probe_every == 0) sample();

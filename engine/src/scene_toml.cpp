@@ -1063,7 +1063,7 @@ Scene parse_document(const toml::table& doc, const std::string& name) {
   const Context c(name);
   const TableReader root(
       c, doc, "",
-      {"title", "effects", "allow_unstable", "precision", "material", "particles", "kernel", "time", "initial",
+      {"title", "effects", "allow_unstable", "allow_open_edges", "precision", "material", "particles", "kernel", "time", "initial",
        "boundary", "probe", "virtual", "crack", "sif", "tip_filter", "tip_faces", "output",
        "reference"});
   Scene s;
@@ -1071,6 +1071,7 @@ Scene parse_document(const toml::table& doc, const std::string& name) {
   s.title = root.string("title", "");
   s.effects = parse_effects(root);
   s.allow_unstable = root.boolean("allow_unstable", false);
+  s.allow_open_edges = root.boolean("allow_open_edges", false);
   const std::string precision = root.string("precision", "double");
   if (precision == "double")
     s.precision = Precision::Double;

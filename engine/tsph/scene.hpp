@@ -7,6 +7,13 @@
 //   title = "shock bar"                       [""]
 //   effects = ["moving-particles", "jaumann"] [[]]   the physics this scene needs (see Effects)
 //   allow_unstable = false                    [false] run above the stable Courant number
+//   allow_open_edges = false                  [false] run a 2D body with an open edge: a real
+//                                             particle on the boundary of the cells held neither
+//                                             across nor along an edge (v_n or σ_nn, and v_t or
+//                                             σ_nt, prescribed). Every condition is a Dirichlet
+//                                             prescription (method.md §5): an edge without one is
+//                                             not free but unprescribed, and unstable
+//                                             (README, Stability suite); refused unless set
 //   precision = "double" | "float"            ["double"] scalar type of the particle fields
 //
 //   [material]
@@ -409,6 +416,7 @@ struct Scene {
   OutputOptions output;
   Effects effects;
   bool allow_unstable = false;
+  bool allow_open_edges = false;
   Precision precision = Precision::Double;
   AnalyticReference reference;
 

@@ -320,13 +320,18 @@ class Solver {
 
   /// Largest small-strain component |ε| = |De⁻¹σ| over the real particles (engineering shear
   /// halved), for the "needs moving-particles" warning.
-  double max_strain() const {
+  double max_strain() const { return most_strained().second; }
+
+  /// The real particle with the largest |ε| (the first of equals) and that strain, for the
+  /// warning and the strain guard (run_impl.hpp).
+  std::pair<int, double> most_strained() const {
     const auto s = real_.stresses();
     const auto law = law_;
-    double worst = 0;
+    using Loc = Kokkos::MaxLoc<double, int>;
+    typename Loc::value_type best;
     Kokkos::parallel_reduce(
         "tsph::diagnostics::max_strain", Kokkos::RangePolicy<ExecSpace>(exec_, 0, real_.size()),
-        KOKKOS_LAMBDA(const int i, double& m) {
+        KOKKOS_LAMBDA(const int i, typename Loc::value_type& b) {
           captures(law, s);
           Scalar e[NS];
           if constexpr (Dim == 1) {
@@ -338,11 +343,14 @@ class Solver {
           }
           for (int c = 0; c < NS; ++c) {
             const double a = e[c] < 0 ? -double(e[c]) : double(e[c]);
-            m = a > m ? a : m;
+            if (a > b.val || (a == b.val && i < b.loc)) {
+              b.val = a;
+              b.loc = i;
+            }
           }
         },
-        Kokkos::Max<double>(worst));
-    return worst;
+        Loc(best));
+    return {best.loc, best.val};
   }
 
   /// Largest rigid rotation angle |½(∂u_y/∂x − ∂u_x/∂y)| of the accumulated displacement
