@@ -192,6 +192,47 @@ TEST(Cases, CrackHalfModelBothExtractions) {
   EXPECT_LT(energy_imbalance(e), 0.01);
 }
 
+TEST(Cases, CrackAlongYIsTheCrackAlongXTurned) {
+  // tests/scenes/crack_along_{x,y}.toml: one problem, turned by 90°. The fields agree to
+  // round-off (K_J, the opening velocity); the stress fit's window [0.1, 0.3) m must select the
+  // same particles although their positions round differently along x and along y (before the
+  // window had a tolerance, 0.3 m was out along y and in along x: K 2.3051 against 2.3745).
+  tsph::testing::Table sif[2];
+  for (const char* axis : {"x", "y"}) {
+    const std::string dir = std::string("crack_along_") + axis;
+    const auto scene = tsph::load_scene(std::string(TSPH_SOURCE_DIR) + "/tests/scenes/" + dir +
+                                        ".toml");
+    const fs::path out = fs::path(TSPH_BINARY_DIR) / "cases_out" / dir;
+    fs::remove_all(out);
+    tsph::RunOptions o;
+    o.out_dir = out.string();
+    const auto s = tsph::run_scene(scene, o);
+    ASSERT_EQ(s.status, "ok") << s.message;
+    sif[axis[0] - 'x'] = tsph::testing::read_csv(out / "sif.csv");
+  }
+  ASSERT_EQ(sif[0].rows, sif[1].rows);
+  ASSERT_GT(sif[0].rows, 50u);
+  // Largest difference over the run, relative to the largest |value| of the run.
+  const auto differ = [&](const char* column) {
+    double d = 0, scale = 0;
+    for (std::size_t k = 0; k < sif[0].rows; ++k) {
+      d = std::max(d, std::abs(sif[0][column][k] - sif[1][column][k]));
+      scale = std::max(scale, std::abs(sif[0][column][k]));
+    }
+    return d / scale;
+  };
+  const double worst_k = differ("K"), worst_j = differ("K_J"), worst_open = differ("opening_velocity");
+  std::cout << "[ measured ] crack along x against along y: K " << worst_k << ", K_J " << worst_j
+            << ", opening velocity " << worst_open << " (largest difference / largest value); at "
+            << "the end K/(σ0√H) " << sif[0]["K_normalised"].back() << ", opening velocity "
+            << sif[0]["opening_velocity"].back() << " m/s\n";
+  EXPECT_GT(sif[0]["opening_velocity"].back(), 0);  // > 0: the faces separate
+  EXPECT_LT(worst_k, 1e-9);
+  EXPECT_LT(worst_j, 1e-9);
+  EXPECT_LT(worst_open, 1e-9);
+  EXPECT_GT(sif[0]["K_normalised"].back(), 1.0);  // the crack is loaded and opens
+}
+
 TEST(Cases, GuardIntervalComesFromTheScene) {
   // output.guard_every sets the steps between blow-up checks: the diverging C = 1.02 run (caught
   // at step 90 with the default 10) is caught at a multiple of 50 with guard_every = 50.

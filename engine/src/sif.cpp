@@ -12,6 +12,7 @@ SifSampler::SifSampler(const Scene& scene, const InitialState& init) {
   const double ax = o.ahead[0], ay = o.ahead[1];
   normal_axis_ = ax != 0 ? 1 : 0;                         // the axis across the crack line
   normal_stress_ = normal_axis_ == 1 ? 1 /*YY*/ : 0 /*XX*/;
+  opening_sign_ = (normal_axis_ == 1 ? ax : -ay) > 0 ? 1 : -1;  // n = ahead turned +90°, its axis
   scale_ = o.sigma0 * std::sqrt(o.height);
   o_sigma0_ = o.sigma0;
   t_c_ = o.height / scene.material.wave_speed();
@@ -36,8 +37,11 @@ SifSampler::SifSampler(const Scene& scene, const InitialState& init) {
     particles_.push_back(i);
     return particles_.size() - 1;
   };
+  // The window is [r0, r1), to within 1e-6 Δx at both ends: a particle on an end is in (r0) or
+  // out (r1) whatever the rounding of its position (a crack along y selects as one along x).
+  const double eps = 1e-6 * scene.min_spacing();
   for (const auto& [r, i] : ligament) {
-    const bool in_window = r >= o.window[0] && r <= o.window[1];
+    const bool in_window = r >= o.window[0] - eps && r < o.window[1] - eps;
     const bool near_tip = ahead_.size() < 4;
     if (!in_window && !near_tip) continue;
     const std::size_t k = add(i);
@@ -186,7 +190,8 @@ SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride, doub
   for (std::size_t k : ahead_) st.push_back(value(k, sig));
   for (const Face& f : faces_) {
     const double vu = value(std::size_t(f.upper), vel);
-    op.push_back(f.lower >= 0 ? vu - value(std::size_t(f.lower), vel) : -2 * body_side_ * vu);
+    op.push_back(f.lower >= 0 ? opening_sign_ * (vu - value(std::size_t(f.lower), vel))
+                              : 2 * body_side_ * opening_sign_ * vu);
   }
   // The odd–even component of an even number of samples only (a trailing odd one would bias it).
   if (st.size() % 2) st.pop_back();
@@ -216,7 +221,8 @@ SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride, doub
     for (std::size_t j = 0; j < alt_faces_.size(); ++j) {
       const Face& q = alt_faces_[j];
       const double rho = double(j + 1), vu = value(std::size_t(q.upper), vel);
-      fo.push_back(q.lower >= 0 ? vu - value(std::size_t(q.lower), vel) : -2 * body_side_ * vu);
+      fo.push_back(q.lower >= 0 ? opening_sign_ * (vu - value(std::size_t(q.lower), vel))
+                                : 2 * body_side_ * opening_sign_ * vu);
       fb[0].push_back(std::sqrt(rho));
       fb[1].push_back(rho * std::sqrt(rho));
       fb[2].push_back(rho * rho * std::sqrt(rho));

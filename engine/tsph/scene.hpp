@@ -136,7 +136,9 @@
 //   ahead = [1, 0]                            unit axis vector from the tip into the ligament
 //   tol_m = ...                               [a quarter of the smallest spacing] ligament and
 //                                             face particles lie this close to the crack line
-//   window_m = [0.2, 0.6]                     [[0.2, 0.6]] r-window of the stress fit, metres
+//   window_m = [0.2, 0.6]                     [[0.2, 0.6]] r-window of the stress fit, metres:
+//                                             the ligament particles with r0 ≤ r < r1 (to
+//                                             within 1e-6 Δx, whatever the rounding)
 //   every = 1                                 [1] steps between samples
 //   sigma0_Pa = 500e6                         load σ0, for K/(σ0√H)
 //   height_m = 2.0                            H, for K/(σ0√H) and t_c = H/c_d

@@ -43,7 +43,9 @@ struct SifSample {
   double k = 0;                 // K (Pa√m)
   double k_normalised = 0;      // K/(σ0√H)
   double fit_residual = 0;      // RMS residual of the line fit, normalised like K
-  double opening_velocity = 0;  // at the face position nearest to the tip (m/s)
+  double opening_velocity = 0;  // at the face position nearest to the tip (m/s): the rate the
+                                // faces separate, (v_upper − v_lower)·n (one-sided: twice the
+                                // face's velocity away from the symmetry line), > 0 opening
   double tip_mode_stress = 0;   // odd–even amplitude / mean |σ_nn|, ligament ahead of the tip
   double tip_mode_opening = 0;  // odd–even amplitude / mean |opening velocity|, faces behind
   double k_j = 0;               // K from the domain J integral (Pa√m)
@@ -107,6 +109,7 @@ class SifSampler {
   double ahead_x_ = 1, ahead_y_ = 0, density_ = 0, e_prime_ = 0, j_factor_ = 1;
   double dx_ = 0;  // the smallest spacing: the alternating fits' column unit
   int normal_stress_ = 1, normal_axis_ = 1;
+  double opening_sign_ = 1;  // n's component along normal_axis_ (±1)
   double body_side_ = 1;  // one-sided faces: +1 when the body lies on the +n side
   double scale_ = 1, t_c_ = 1, o_sigma0_ = 1;
 };
