@@ -193,6 +193,37 @@ InitialState build_initial_state(const Scene& scene) {
     // are snapped exactly onto the line first (a lattice row may sit 1e-16 off it), so the
     // crack, a barrier for the triangulation, has them as vertices of cells on both sides.
     std::vector<int> copy_of(n0, -1);
+    // A crack runs from the body's outline (its mouth) into the body (§5.7).
+    for (std::size_t k = 0; k < scene.cracks.size(); ++k) {
+      const auto& c = scene.cracks[k];
+      const double tol = c.tol >= 0 ? c.tol : default_tol;
+      const auto& L = scene.particles;
+      const double x0 = L.origin[0], y0 = L.origin[1], x1 = x0 + L.size[0], y1 = y0 + L.size[1];
+      const auto on_outline = [&](std::array<double, 2> p) {
+        if (L.shape == ParticleShape::Disk)
+          return std::abs(std::hypot(p[0] - 0.5 * (x0 + x1), p[1] - 0.5 * (y0 + y1)) -
+                          0.5 * L.size[0]) <= tol;
+        const bool in_x = p[0] >= x0 - tol && p[0] <= x1 + tol;
+        const bool in_y = p[1] >= y0 - tol && p[1] <= y1 + tol;
+        return (in_y && (std::abs(p[0] - x0) <= tol || std::abs(p[0] - x1) <= tol)) ||
+               (in_x && (std::abs(p[1] - y0) <= tol || std::abs(p[1] - y1) <= tol));
+      };
+      const auto inside = [&](std::array<double, 2> p) {
+        if (L.shape == ParticleShape::Disk)
+          return std::hypot(p[0] - 0.5 * (x0 + x1), p[1] - 0.5 * (y0 + y1)) < 0.5 * L.size[0] - tol;
+        return p[0] > x0 + tol && p[0] < x1 - tol && p[1] > y0 + tol && p[1] < y1 - tol;
+      };
+      const std::string key = "crack[" + std::to_string(k) + "]";
+      if (!on_outline(c.mouth))
+        throw SceneError(scene.file, 0, key + ".mouth_m",
+                         "(" + std::to_string(c.mouth[0]) + ", " + std::to_string(c.mouth[1]) +
+                             ") is not on the body's outline (within tol_m): a crack runs "
+                             "from the outline to its tip inside the body");
+      if (!inside(c.tip))
+        throw SceneError(scene.file, 0, key + ".tip_m",
+                         "(" + std::to_string(c.tip[0]) + ", " + std::to_string(c.tip[1]) +
+                             ") is not inside the body (farther than tol_m from its outline)");
+    }
     for (std::size_t k = 0; k < scene.cracks.size(); ++k) {
       const auto& c = scene.cracks[k];
       const double tol = c.tol >= 0 ? c.tol : default_tol;
@@ -392,6 +423,23 @@ InitialState build_initial_state(const Scene& scene) {
     reorder_particles(s, scene.particles.order, scene.kernel.support_ratio * scene.min_spacing(),
                       scene.particles.seed);
   if (!scene.allow_open_edges) check_edges_held(scene, s);  // after the reordering: output indices
+  // A probe reads the nearest real particle: one farther than the longest cell edge is off the
+  // body.
+  double longest = 0;
+  for (const auto& c : s.mesh.cells)
+    for (int q = 0; q <= s.dim - 1 + (s.dim == 2); ++q) {
+      const int a = c[q], b = c[(q + 1) % (s.dim + 1)];
+      longest = std::max(longest, std::hypot(s.x[a] - s.x[b], s.y[a] - s.y[b]));
+    }
+  for (std::size_t k = 0; k < scene.probes.size(); ++k) {
+    const auto& p = scene.probes[k];
+    const double d = nearest_particle(s, p.at).second;
+    if (d > longest)
+      throw SceneError(scene.file, 0, "probe[" + std::to_string(k) + "].at_m",
+                       "probe \"" + p.name + "\" is " + std::to_string(d) +
+                           " m from the nearest real particle, farther than the longest cell "
+                           "edge (" + std::to_string(longest) + " m): it is off the body");
+  }
   return s;
 }
 

@@ -111,7 +111,8 @@
 //                                             of the boundary the normal bisects the two sides
 //
 //   [[probe]]                                 time series of the fields at the real particle
-//   name = "end"                              nearest to `at_m`
+//   name = "end"                              nearest to `at_m` (refused farther than the
+//                                             longest cell edge: off the body)
 //   at_m = [1.0] | [x, y]
 //
 //   [virtual]                                 virtual-particle placement (method.md §6)
@@ -125,8 +126,8 @@
 //                                             (no period-two structure; twice the cells there)
 //
 //   [[crack]]                                 straight cracks (2D; method.md §5.7), axis-aligned
-//   mouth_m = [x, y]                          the end on the body's boundary
-//   tip_m = [x, y]                            the crack tip
+//   mouth_m = [x, y]                          the end on the body's outline (within tol_m)
+//   tip_m = [x, y]                            the crack tip, inside the body
 //   tol_m = ...                               [a quarter of the smallest spacing] particles
 //                                             closer than this to the crack line (behind the
 //                                             tip) are split into an upper- and a lower-face copy
