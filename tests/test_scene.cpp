@@ -1034,6 +1034,62 @@ TEST(Triangulation, LatticeDiagonalsIgnoreRoundOff) {
   }
 }
 
+// Re-triangulating a deformed body (Solver::retriangulate): a strip bent into a half ring has a
+// concave inner outline. Plain Delaunay fills it up to the convex hull; outline_mesh keeps the
+// outline of the strip's own cells as edges and only the cells inside it: the ring's area, as
+// many cells as the strip had, every cell counter-clockwise.
+TEST(Triangulation, OutlineMeshKeepsAConcaveOutline) {
+  const int nx = 31, ny = 4;
+  std::vector<double> x, y;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      x.push_back(i * 0.1);
+      y.push_back(j * 0.1);
+    }
+  const tsph::Mesh strip = tsph::delaunay_mesh(x, y, tsph::VirtualOptions());
+  std::vector<std::array<int, 2>> outline;
+  for (const auto& f : tsph::boundary_facets(strip)) outline.push_back({f[0], f[1]});
+  ASSERT_EQ(outline.size(), std::size_t(2 * (nx - 1) + 2 * (ny - 1)));
+  // Bend: the strip's x ∈ [0, 3] onto the angle θ = π x / 3, its y onto the radius 1.3 − y (a
+  // map that keeps the orientation, as a deformation does).
+  std::vector<double> bx(x.size()), by(x.size());
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    const double th = M_PI * x[k] / 3.0, r = 1.3 - y[k];
+    bx[k] = r * std::cos(th);
+    by[k] = r * std::sin(th);
+  }
+  const auto area = [&](const tsph::Mesh& m, bool& ccw) {
+    double a = 0;
+    ccw = true;
+    for (const auto& c : m.cells) {
+      const double twice = (bx[c[1]] - bx[c[0]]) * (by[c[2]] - by[c[0]]) -
+                           (bx[c[2]] - bx[c[0]]) * (by[c[1]] - by[c[0]]);
+      ccw = ccw && twice > 0;
+      a += 0.5 * twice;
+    }
+    return a;
+  };
+  // The exact area of the polygon (the outline loop, shoelace): the ring with chords for arcs.
+  double polygon = 0;
+  for (const auto& e : outline)
+    polygon += 0.5 * (bx[e[0]] * by[e[1]] - bx[e[1]] * by[e[0]]);
+  bool ccw = false;
+  const tsph::Mesh kept = tsph::outline_mesh(bx, by, outline);
+  EXPECT_EQ(kept.cells.size(), strip.cells.size());
+  EXPECT_NEAR(area(kept, ccw), polygon, 1e-12);
+  EXPECT_TRUE(ccw);
+  const tsph::Mesh hull = tsph::delaunay_mesh(bx, by, tsph::VirtualOptions());
+  std::cout << "[ measured ] bent strip: outline area " << polygon << ", outline_mesh "
+            << area(kept, ccw) << " (" << kept.cells.size() << " cells), plain Delaunay "
+            << area(hull, ccw) << " (" << hull.cells.size() << " cells)\n";
+  EXPECT_GT(area(hull, ccw), polygon + 0.5);  // the hull fills the half disk inside the ring
+  // Particles that coincide: refused.
+  std::vector<double> cx = bx, cy = by;
+  cx[1] = cx[0];
+  cy[1] = cy[0];
+  EXPECT_THROW(tsph::outline_mesh(cx, cy, outline), std::runtime_error);
+}
+
 // cocircular = "both" on a lattice: every square's four triangles (both diagonals) at weight ½,
 // counter-clockwise; the weighted areas tile the rectangle once; the outline (boundary_facets)
 // is the same as the alternating triangulation's, each edge once.

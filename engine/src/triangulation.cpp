@@ -1,8 +1,12 @@
 #include "tsph/triangulation.hpp"
 
+#include <CGAL/Constrained_Delaunay_triangulation_2.h>
+#include <CGAL/Constrained_triangulation_face_base_2.h>
 #include <CGAL/Delaunay_triangulation_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Triangulation_face_base_with_info_2.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
+#include <list>
 
 #include <algorithm>
 #include <cmath>
@@ -185,6 +189,72 @@ Mesh delaunay_mesh(const std::vector<double>& x, const std::vector<double>& y,
       m.cells.push_back({v[0]->info(), v[1]->info(), v[2]->info()});
       m.weight.push_back(0.5);
     }
+  sort_cells(m);
+  return m;
+}
+
+namespace {
+// Constrained Delaunay triangulation with the outline as constraints; faces carry their nesting
+// level (0 outside, 1 inside the outline), as in CGAL's polygon-triangulation example.
+struct Nesting {
+  int level = -1;
+};
+using CVb = CGAL::Triangulation_vertex_base_with_info_2<int, K>;
+using CFb = CGAL::Constrained_triangulation_face_base_2<
+    K, CGAL::Triangulation_face_base_with_info_2<Nesting, K>>;
+using CDT = CGAL::Constrained_Delaunay_triangulation_2<
+    K, CGAL::Triangulation_data_structure_2<CVb, CFb>, CGAL::Exact_predicates_tag>;
+
+void mark_nesting(CDT& cdt, CDT::Face_handle start, int level, std::list<CDT::Edge>& border) {
+  if (start->info().level != -1) return;
+  std::list<CDT::Face_handle> queue{start};
+  while (!queue.empty()) {
+    const auto f = queue.front();
+    queue.pop_front();
+    if (f->info().level != -1) continue;
+    f->info().level = level;
+    for (int i = 0; i < 3; ++i) {
+      const auto n = f->neighbor(i);
+      if (n->info().level != -1) continue;
+      if (cdt.is_constrained(CDT::Edge(f, i)))
+        border.emplace_back(f, i);
+      else
+        queue.push_back(n);
+    }
+  }
+}
+}  // namespace
+
+Mesh outline_mesh(const std::vector<double>& x, const std::vector<double>& y,
+                  const std::vector<std::array<int, 2>>& outline) {
+  CDT cdt;
+  std::vector<CDT::Vertex_handle> v(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    v[i] = cdt.insert(Point(x[i], y[i]));
+    v[i]->info() = int(i);
+  }
+  if (cdt.number_of_vertices() != x.size())
+    throw std::runtime_error("two real particles coincide");
+  for (const auto& e : outline) cdt.insert_constraint(v[std::size_t(e[0])], v[std::size_t(e[1])]);
+  if (cdt.number_of_vertices() != x.size())
+    throw std::runtime_error("the body's outline crosses itself");
+  std::list<CDT::Edge> border;
+  mark_nesting(cdt, cdt.infinite_face(), 0, border);
+  while (!border.empty()) {
+    const CDT::Edge e = border.front();
+    border.pop_front();
+    const auto n = e.first->neighbor(e.second);
+    if (n->info().level == -1) mark_nesting(cdt, n, e.first->info().level + 1, border);
+  }
+  Mesh m;
+  m.dim = 2;
+  for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) {
+    if (f->info().level % 2 != 1) {
+      ++m.dropped;
+      continue;
+    }
+    m.cells.push_back({f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()});
+  }
   sort_cells(m);
   return m;
 }

@@ -427,6 +427,16 @@ class Solver {
 
   // ---- the phases of a step, public so benchmarks can time them one by one (and because a
   // CUDA lambda's enclosing function must be public) --------------------------------------
+  /// "real particles i at (x, y), j at (…), k at (…)": the vertices of virtual cell c, now.
+  std::string cell_text(int c) const {
+    auto hc = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), cells_);
+    const auto h = real_.to_host();
+    std::string s = "real particles ";
+    for (int q = 0; q < CORNERS; ++q)
+      s += (q ? ", " : "") + std::to_string(hc(c, q)) + " at " + position_text(h, hc(c, q));
+    return s;
+  }
+
   static std::string position_text(const typename Set::host_mirror_type& h, int i) {
     std::string s = "(";
     for (int d = 0; d < Dim; ++d) s += (d ? ", " : "") + std::to_string(double(h.position(d)(i)));
@@ -586,14 +596,16 @@ class Solver {
       if (Dim == 1 || mesh_fresh_) {
         Kokkos::Profiling::popRegion();
         throw RunFailure("at step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
-                         " s): virtual cell " + std::to_string(bad) +
+                         " s): virtual cell " + std::to_string(bad) + " of " + cell_text(bad) +
                          " is inverted or degenerate: real particles crossed");
       }
       retriangulate(bad);
-      if (cell_geometry() != INT_MAX) {
+      if (const int still = cell_geometry(); still != INT_MAX) {
         Kokkos::Profiling::popRegion();
-        throw RunFailure("at step " + std::to_string(step_) + ": a degenerate cell remains after "
-                         "re-triangulation: real particles crossed or coincide");
+        throw RunFailure("at step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
+                         " s): a degenerate cell remains after re-triangulation, virtual cell " +
+                         std::to_string(still) + " of " + cell_text(still) +
+                         ": real particles crossed or coincide");
       }
     }
     mesh_fresh_ = false;
@@ -672,7 +684,19 @@ class Solver {
       x[i] = double(h.position(0)(i));
       y[i] = double(h.position(Dim - 1)(i));
     }
-    const Mesh mesh = delaunay_mesh(x, y, scene_.virtuals);
+    // The body's outline, as the previous cells have it, stays the outline: a concave one is
+    // not filled up to the convex hull (triangulation.hpp, outline_mesh).
+    auto hf = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), facets_);
+    std::vector<std::array<int, 2>> outline(hf.extent(0));
+    for (std::size_t k = 0; k < hf.extent(0); ++k) outline[k] = {hf(k, 0), hf(k, 1)};
+    Mesh mesh;
+    try {
+      mesh = outline_mesh(x, y, outline);
+    } catch (const std::runtime_error& e) {
+      throw RunFailure("at step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
+                       " s): virtual cell " + std::to_string(trigger) + " of " +
+                       cell_text(trigger) + " degraded, and re-triangulating fails: " + e.what());
+    }
     log_.push_back("step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
                    " s): cell " + std::to_string(trigger) +
                    " inverted or degraded; re-triangulated: " + std::to_string(mesh.cells.size()) +

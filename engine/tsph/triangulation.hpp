@@ -33,6 +33,14 @@ Mesh segment_mesh(const std::vector<double>& x);
 Mesh delaunay_mesh(const std::vector<double>& x, const std::vector<double>& y,
                    const VirtualOptions& opts);
 
+/// 2D, for re-triangulating a deformed body: the constrained Delaunay triangulation of (x, y)
+/// with the body's outline (edges a → b, e.g. from boundary_facets of its previous mesh) kept as
+/// edges, and only the cells inside it (a concave outline is not filled, as plain Delaunay
+/// fills it up to the convex hull). Throws std::runtime_error where two particles coincide or
+/// the outline crosses itself.
+Mesh outline_mesh(const std::vector<double>& x, const std::vector<double>& y,
+                  const std::vector<std::array<int, 2>>& outline);
+
 /// The facets of the cells that belong to one cell only: the body's outline, crack faces and the
 /// rims of dropped cells included. 2D: (a, b, c) = an edge ab and the third corner c of its cell
 /// (which side is inside); 1D: (a, o, -1) = an end particle a and the other end o of its segment.
