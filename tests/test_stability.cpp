@@ -524,8 +524,8 @@ TEST(OpenEdges, RefusedNamingTheParticleAndWhatIsMissing) {
 TEST(OpenEdges, StripWithOpenEdgesIsStoppedByTheStrainGuard) {
   // Failure shown, and caught: the strip with open top and bottom, allowed. The unstable mode
   // grows at the edges next to the driven one, so the boundaries' unsigned work grows with it and
-  // the runaway-energy bound (10 × (E(0) + ∫|P| dt)) does not stop it: without the strain guard
-  // it ran to the end with E = 1.9e81 J/m. The strain guard (run_impl.hpp, 100 %) stops it.
+  // the runaway-energy bound (10 × (E(0) + ∫|P| dt)) has not tripped when the strain guard
+  // (run_impl.hpp, 100 %) stops it (the message says "runaway strain", not "runaway energy").
   for (const char* kappa : {"2.4", "1.4"}) {
     tsph::Scene s = open_strip({std::string("kernel.support_ratio=") + kappa});
     s.allow_open_edges = true;
