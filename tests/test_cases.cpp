@@ -28,8 +28,10 @@
 #include <nlohmann/json.hpp>
 
 #include "csv_table.hpp"
+#include "tsph/initial_state.hpp"
 #include "tsph/run.hpp"
 #include "tsph/scene.hpp"
+#include "tsph/sif.hpp"
 #include "tsph/stability.hpp"
 
 namespace {
@@ -231,6 +233,23 @@ TEST(Cases, CrackAlongYIsTheCrackAlongXTurned) {
   EXPECT_LT(worst_j, 1e-9);
   EXPECT_LT(worst_open, 1e-9);
   EXPECT_GT(sif[0]["K_normalised"].back(), 1.0);  // the crack is loaded and opens
+}
+
+TEST(Cases, StressFitWindowIsHalfOpenAtEverySpacing) {
+  // sif.window_m = [0.2, 0.6) m: r0 in, r1 out (to within 1e-6 Δx) at the spacings the docs use,
+  // so 0.4 / Δx fit points. Before the tolerance the rounding of x alone gave these points (the
+  // K series of `./tsph study paper` came out the same with it); along y it did not
+  // (CrackAlongYIsTheCrackAlongXTurned).
+  for (const char* name : {"crack_half", "crack_model_f"})
+    for (const double dx : {0.1, 0.05, 0.025, 0.0125}) {
+      const auto base = tsph::load_scene(case_path(name));
+      const long nx = std::lround(base.particles.size[0] / dx) + 1;
+      const long ny = std::lround(base.particles.size[1] / dx) + 1;
+      const auto scene = tsph::load_scene(
+          case_path(name), {"particles.count=[" + std::to_string(nx) + "," + std::to_string(ny) + "]"});
+      const tsph::SifSampler sif(scene, tsph::build_initial_state(scene));
+      EXPECT_EQ(sif.fit_points(), std::size_t(std::lround(0.4 / dx))) << name << " at " << dx;
+    }
 }
 
 TEST(Cases, GuardIntervalComesFromTheScene) {
