@@ -112,11 +112,10 @@ void check_edges_held(const Scene& scene, const InitialState& s) {
     const int c = s.combination[std::size_t(p)];
     return c >= 0 ? s.combinations[std::size_t(c)].mask : 0;
   };
+  const auto facets = boundary_facets(s.mesh);  // 1D: (end, other end, -1); 2D: (a, b, c), a → b
   if (s.dim == 1) {  // the two ends of the line: v or σ
-    std::map<int, int> uses;
-    for (const auto& c : s.mesh.cells) ++uses[c[0]], ++uses[c[1]];
-    for (const auto& [p, n] : uses)
-      if (n == 1 && !(mask_of(p) & (bit(Component::VelocityX) | bit(Component::StressXX))))
+    for (const auto& f : facets)
+      if (const int p = f[0]; !(mask_of(p) & (bit(Component::VelocityX) | bit(Component::StressXX))))
         throw SceneError(scene.file, 0, "boundary",
                          "the end particle " + std::to_string(p) + " at x = " +
                              std::to_string(s.x[std::size_t(p)]) +
@@ -129,11 +128,8 @@ void check_edges_held(const Scene& scene, const InitialState& s) {
   }
   std::set<int> tips;
   for (const auto& c : scene.cracks) tips.insert(nearest_particle(s, c.tip).first);
-  std::set<std::pair<int, int>> edges;
-  for (const auto& c : s.mesh.cells)
-    for (int q = 0; q < 3; ++q) edges.insert({c[q], c[(q + 1) % 3]});
-  for (const auto& [a, b] : edges) {
-    if (edges.count({b, a})) continue;  // an interior edge
+  for (const auto& f : facets) {
+    const int a = f[0], b = f[1];
     const double ex = s.x[b] - s.x[a], ey = s.y[b] - s.y[a], len = std::hypot(ex, ey);
     const double nx = ey / len, ny = -ex / len;  // outward: the cells are counter-clockwise
     for (const int p : {a, b}) {

@@ -300,8 +300,8 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
                      runaway_advice(scene, scene.material.wave_speed() * dt / init.min_spacing));
   };
 
-  auto strain_guard = [&]() {
-    const auto [i, e] = solver.most_strained();
+  auto strain_guard = [&](const std::pair<int, double>& most_strained) {
+    const auto [i, e] = most_strained;
     if (!(e > STRAIN_FAILURE)) return;
     throw RunFailure("runaway strain at step " + std::to_string(solver.step_count()) + " (t = " +
                      std::to_string(solver.time()) + " s): the strain De⁻¹σ reaches " +
@@ -314,9 +314,8 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
 
   // The scene may need an effect it left out: say so once, with the measured value.
   bool warned_strain = false, warned_rotation = false;
-  auto effect_warnings = [&]() {
+  auto effect_warnings = [&](double e) {  // e: the largest strain, from most_strained()
     if (!Effects::moving_particles && !warned_strain) {
-      const double e = solver.max_strain();
       if (e > STRAIN_WARNING) {
         warned_strain = true;
         sum.warnings.push_back("strain reaches " + std::to_string(100 * e) + " % at step " +
@@ -417,8 +416,9 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
       if ((guard_every > 0 && k % guard_every == 0) || k == steps) {
         solver.check_finite();
         energy_guard();
-        strain_guard();
-        effect_warnings();
+        const auto strained = solver.most_strained();
+        strain_guard(strained);
+        effect_warnings(strained.second);
       }
       if (o.probe_every > 0 && k % o.probe_every == 0) sample();
       if (o.energy_every > 0 && k % o.energy_every == 0) sample_energy();

@@ -318,12 +318,9 @@ class Solver {
     return {best.loc, best.val};
   }
 
-  /// Largest small-strain component |ε| = |De⁻¹σ| over the real particles (engineering shear
-  /// halved), for the "needs moving-particles" warning.
-  double max_strain() const { return most_strained().second; }
-
-  /// The real particle with the largest |ε| (the first of equals) and that strain, for the
-  /// warning and the strain guard (run_impl.hpp).
+  /// The real particle with the largest small-strain component |ε| = |De⁻¹σ| (engineering shear
+  /// halved; the first of equals) and that strain, for the "needs moving-particles" warning and
+  /// the strain guard (run_impl.hpp).
   std::pair<int, double> most_strained() const {
     const auto s = real_.stresses();
     const auto law = law_;
