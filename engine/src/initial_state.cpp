@@ -189,7 +189,7 @@ InitialState build_initial_state(const Scene& scene) {
     // are snapped exactly onto the line first (a lattice row may sit 1e-16 off it), so the
     // crack, a barrier for the triangulation, has them as vertices of cells on both sides.
     std::vector<int> copy_of(n0, -1);
-    // A crack runs from the body's outline (its mouth) into the body (§5.7).
+    // A crack runs from the body's outline (its mouth) into the body (§5.7); then its split.
     for (std::size_t k = 0; k < scene.cracks.size(); ++k) {
       const auto& c = scene.cracks[k];
       const double tol = c.tol >= 0 ? c.tol : default_tol;
@@ -219,10 +219,6 @@ InitialState build_initial_state(const Scene& scene) {
         throw SceneError(scene.file, 0, key + ".tip_m",
                          "(" + std::to_string(c.tip[0]) + ", " + std::to_string(c.tip[1]) +
                              ") is not inside the body (farther than tol_m from its outline)");
-    }
-    for (std::size_t k = 0; k < scene.cracks.size(); ++k) {
-      const auto& c = scene.cracks[k];
-      const double tol = c.tol >= 0 ? c.tol : default_tol;
       const double ex = c.tip[0] - c.mouth[0], ey = c.tip[1] - c.mouth[1];
       const double len = std::hypot(ex, ey);
       for (std::size_t i = 0; i < n0; ++i) {

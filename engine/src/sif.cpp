@@ -186,13 +186,14 @@ SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride, doub
     }
     return mean > 0 ? std::abs(alt) / mean : 0.0;
   };
+  // (v_upper − v_lower)·n at a face position; one-sided: twice the face's velocity off the line.
+  auto opening = [&](const Face& f) {
+    const double vu = value(std::size_t(f.upper), vel);
+    return opening_sign_ * (f.lower >= 0 ? vu - value(std::size_t(f.lower), vel) : 2 * body_side_ * vu);
+  };
   std::vector<double> st, op;
   for (std::size_t k : ahead_) st.push_back(value(k, sig));
-  for (const Face& f : faces_) {
-    const double vu = value(std::size_t(f.upper), vel);
-    op.push_back(f.lower >= 0 ? opening_sign_ * (vu - value(std::size_t(f.lower), vel))
-                              : 2 * body_side_ * opening_sign_ * vu);
-  }
+  for (const Face& f : faces_) op.push_back(opening(f));
   // The odd–even component of an even number of samples only (a trailing odd one would bias it).
   if (st.size() % 2) st.pop_back();
   if (op.size() % 2 && op.size() > 1) op.pop_back();
@@ -220,9 +221,8 @@ SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride, doub
     std::vector<double> fp, fo;
     for (std::size_t j = 0; j < alt_faces_.size(); ++j) {
       const Face& q = alt_faces_[j];
-      const double rho = double(j + 1), vu = value(std::size_t(q.upper), vel);
-      fo.push_back(q.lower >= 0 ? opening_sign_ * (vu - value(std::size_t(q.lower), vel))
-                                : 2 * body_side_ * opening_sign_ * vu);
+      const double rho = double(j + 1);
+      fo.push_back(opening(q));
       fb[0].push_back(std::sqrt(rho));
       fb[1].push_back(rho * std::sqrt(rho));
       fb[2].push_back(rho * rho * std::sqrt(rho));
