@@ -763,6 +763,33 @@ TEST(SceneErrors, TractionNormalNotAnAxis) {
   EXPECT_EQ(s.boundaries[0].normal, (std::array<double, 2>{-1, 0}));
 }
 
+// A group prescribing σ_nn and σ_nt of an axis edge is a traction edge (method.md §5.4) without
+// traction_normal: stress_yy + stress_xy → normal axis y, stress_xx + stress_xy → axis x. All three
+// stresses (a corner-like group) or σ_xy alone (a roller's half) are not.
+TEST(Scene, AxisStressPairIsATractionEdge) {
+  const auto top = [](const std::string& stresses) {
+    return parse_scene(replaced(PLATE_2D,
+                                "stress_yy = { sine = 5e8, frequency_hz = 100.0, phase_rad = 0.1, "
+                                "offset = 2.0 }\nstress_xy = 0\ntraction_normal = [0, 1]",
+                                stresses),
+                       NAME)
+        .boundaries[0];
+  };
+  const BoundaryGroup yy = top("stress_yy = 0\nstress_xy = 0");
+  EXPECT_TRUE(yy.traction);
+  EXPECT_FALSE(yy.outward);
+  EXPECT_EQ(yy.normal, (std::array<double, 2>{0, 1}));
+  const BoundaryGroup xx = top("stress_xx = 0\nstress_xy = 0");
+  EXPECT_TRUE(xx.traction);
+  EXPECT_EQ(xx.normal, (std::array<double, 2>{1, 0}));
+  EXPECT_FALSE(top("stress_xx = 0\nstress_yy = 0\nstress_xy = 0").traction);
+  EXPECT_FALSE(top("stress_xy = 0").traction);
+  EXPECT_FALSE(top("stress_yy = 0").traction);
+  // A stated normal stands.
+  EXPECT_EQ(top("stress_yy = 0\nstress_xy = 0\ntraction_normal = [0, -1]").normal,
+            (std::array<double, 2>{0, -1}));
+}
+
 // traction_normal = "outward": a traction edge whose (n, t) frame turns with the body, its σ_nn
 // and σ_nt prescribed in that frame; circle_m selects a ring.
 const std::string TOP_AXIS =

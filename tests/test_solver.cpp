@@ -8,6 +8,7 @@
 #include <cstring>
 #include <iostream>
 #include <string>
+#include <tuple>
 
 #include "backends.hpp"
 #include "space_functions.hpp"
@@ -275,6 +276,37 @@ Scene field_advection(Scene s) {
 TEST(ReferenceVsParallel, DiskOutwardEdgeMovingJaumannMidpointFieldAdvection) { compare_with_reference<2, E<true, true>>(field_advection(midpoint(disk_scene()))); }
 TEST(ReferenceVsParallel, Plate2DMovingFieldAdvection) { compare_with_reference<2, E<true, false>>(field_advection(plate_scene(tsph::FiChoice::LinearExact))); }
 TEST(ReferenceVsParallel, Bar1DMovingFieldAdvection) { compare_with_reference<1, E<true, false>>(field_advection(bar_scene(tsph::FiChoice::LinearExact))); }
+/// The jittered plate clamped on its left side, its other three sides traction_normal = "outward"
+/// edges with a ramped σ_nn: at the clamp's two corners the edge's normal is its own, from its
+/// neighbour on the edge (initial_state.cpp), at the far corners the bisector. The reference finds
+/// the corners on its own; with the engine's rule removed both comparisons fail (checked: at the
+/// particle next to a clamped corner).
+Scene clamped_plate_outward() {
+  Scene s = plate_scene(tsph::FiChoice::LinearExact);
+  auto left = group("left", tsph::Selector::Kind::LineX, 0.0);
+  left.prescribed = {{Component::VelocityX, constant(0)}, {Component::VelocityY, constant(0)}};
+  s.boundaries = {left};
+  TimeFunction ramp;
+  ramp.kind = TimeFunction::Kind::Table;
+  ramp.table = {{0.0, 0.0}, {30 * s.time.dt, -3.0}};
+  for (auto [name, kind, c] : {std::tuple{"bottom", tsph::Selector::Kind::LineY, 0.0},
+                               std::tuple{"top", tsph::Selector::Kind::LineY, 0.6},
+                               std::tuple{"right", tsph::Selector::Kind::LineX, 0.8}}) {
+    auto g = group(name, kind, c);
+    g.traction = g.outward = true;
+    g.stress_nn = ramp;
+    s.boundaries.push_back(g);
+  }
+  const auto init = tsph::build_initial_state(s);
+  int one_sided = 0;
+  for (std::size_t i = 0; i < init.size(); ++i)
+    one_sided += init.edge_prev.size() == init.size() &&
+                 (init.edge_prev[i] == int(i) || init.edge_next[i] == int(i));
+  EXPECT_EQ(one_sided, 2) << "the clamp's two corners";
+  return s;
+}
+TEST(ReferenceVsParallel, ClampedPlateOutwardEdgesFixed) { compare_with_reference<2, E<false, false>>(clamped_plate_outward()); }
+TEST(ReferenceVsParallel, ClampedPlateOutwardEdgesMovingJaumann) { compare_with_reference<2, E<true, true>>(clamped_plate_outward()); }
 TEST(ReferenceVsParallel, Plate2DJaumann) { compare_with_reference<2, E<false, true>>(plate_scene(tsph::FiChoice::LinearExact)); }
 TEST(ReferenceVsParallel, Plate2DMoving) { compare_with_reference<2, E<true, false>>(plate_scene(tsph::FiChoice::LinearExact)); }
 TEST(ReferenceVsParallel, Plate2DMovingJaumann) { compare_with_reference<2, E<true, true>>(plate_scene(tsph::FiChoice::LinearExact)); }

@@ -313,7 +313,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   };
 
   // The scene may need an effect it left out: say so once, with the measured value.
-  bool warned_strain = false, warned_rotation = false;
+  bool warned_strain = false, warned_rotation = false, warned_edge_rotation = false;
   auto effect_warnings = [&](double e) {  // e: the largest strain, from most_strained()
     if (!Effects::moving_particles && !warned_strain) {
       if (e > STRAIN_WARNING) {
@@ -333,6 +333,21 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
                                " degrees at step " + std::to_string(solver.step_count()) +
                                " without the jaumann effect: stresses are not rotated (above " +
                                std::to_string(ROTATION_WARNING_RAD * 180 / M_PI) + " degrees)");
+      }
+    }
+    // An axis-aligned traction edge keeps its x/y frame while moving particles turn it: its
+    // traction then does work it should not (a traction-free cantilever gains energy).
+    if (Dim == 2 && Effects::moving_particles && !warned_edge_rotation) {
+      const double r = solver.max_rotation(true);
+      if (r > ROTATION_WARNING_RAD) {
+        warned_edge_rotation = true;
+        sum.warnings.push_back(
+            "an axis-aligned traction edge (stress_nn, stress_nt as x/y components) has turned "
+            "by " + std::to_string(r * 180 / M_PI) + " degrees at step " +
+            std::to_string(solver.step_count()) +
+            ": its frame does not turn with it (above " +
+            std::to_string(ROTATION_WARNING_RAD * 180 / M_PI) +
+            " degrees); traction_normal = \"outward\" does");
       }
     }
   };
@@ -435,6 +450,13 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     progress.finish();
     sum.status = "failed";
     sum.message = f.what();
+    if (Effects::moving_particles && !scene.time.field_advection && solver.step_count() > 0 &&
+        dynamic_cast<const GeometryFailure*>(&f) != nullptr)
+      sum.message +=
+          "; the particles move with their own velocities (time.advection = \"trapezoid\"), "
+          "which can carry an odd-even mode the stress does not see (near a clamped edge, "
+          "say): time.advection = \"field\" moves them with the velocity field the stress "
+          "sees (scene.hpp)";
   }
   Kokkos::fence();
   sum.steps = solver.step_count();

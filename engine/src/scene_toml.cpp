@@ -689,6 +689,21 @@ std::vector<BoundaryGroup> parse_boundaries(const TableReader& root, int dim) {
       b.traction = true;
       b.normal = {n[0], n[1]};
     }
+    // σ_nn and σ_nt of an axis edge prescribed (stress_yy and stress_xy without stress_xx, or
+    // stress_xx and stress_xy without stress_yy) make a traction edge (method.md §5.4) whether
+    // or not the group says traction_normal: σ_tt follows the constrained law. (Without it a
+    // fixed-particle cantilever with such free edges gains energy until the runaway guard
+    // stops it; tests/test_stability.cpp FreeEdges.)
+    if (dim == 2 && !b.traction) {
+      bool has[COMPONENTS] = {};
+      for (const auto& [comp, f] : b.prescribed) has[int(comp)] = true;
+      const bool xx = has[int(Component::StressXX)], yy = has[int(Component::StressYY)],
+                 xy = has[int(Component::StressXY)];
+      if (xy && yy != xx) {
+        b.traction = true;
+        b.normal = yy ? std::array<double, 2>{0, 1} : std::array<double, 2>{1, 0};
+      }
+    }
     groups.push_back(std::move(b));
   }
   return groups;

@@ -94,7 +94,11 @@
 //     { sine = A, frequency_hz = f, phase_rad = 0, offset = 0 }   offset + A sin(2πft + phase)
 //   traction_normal = [nx, ny]                [none] marks a traction edge with this outward
 //                                             normal: σ_tt follows the constrained law (§5.4);
-//                                             [1, 0], [-1, 0], [0, 1] or [0, -1]
+//                                             [1, 0], [-1, 0], [0, 1] or [0, -1]. A group that
+//                                             prescribes σ_nn and σ_nt of an axis edge
+//                                             (stress_yy + stress_xy without stress_xx, or
+//                                             stress_xx + stress_xy without stress_yy) is a
+//                                             traction edge on that axis without it
 //   traction_normal = "outward"               a traction edge of any shape whose (n, t) frame
 //                                             turns with the body: every particle of the group
 //                                             must lie on the boundary of the virtual cells
@@ -108,7 +112,9 @@
 //                                             (stress_xx/yy/xy are not allowed on such a
 //                                             group, nor at a particle it shares with a group
 //                                             prescribing them; velocities are); at a corner
-//                                             of the boundary the normal bisects the two sides
+//                                             of the boundary the normal bisects the two sides,
+//                                             or, where the other side is not such an edge
+//                                             (a clamped side), is this side's own
 //
 //   [[probe]]                                 time series of the fields at the real particle
 //   name = "end"                              nearest to `at_m` (refused farther than the
@@ -311,7 +317,8 @@ struct BoundaryGroup {
   Selector where;
   std::vector<std::pair<Component, TimeFunction>> prescribed;
   bool traction = false;
-  std::array<double, 2> normal{0, 0};  // outward unit normal of a traction edge
+  std::array<double, 2> normal{0, 0};  // outward unit normal of a traction edge; only its axis
+                                       // is used ([0, 1] or [1, 0] when inferred from stresses)
   /// traction_normal = "outward": the normal follows the boundary of the cells and turns with
   /// the body; σ_nn, σ_nt prescribed in that frame (traction is true as well).
   bool outward = false;

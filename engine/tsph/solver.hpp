@@ -39,6 +39,11 @@ struct EffectSet {
 struct RunFailure : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+/// A RunFailure of the particle arrangement: particles crossed, a cell that cannot be re-made,
+/// a correction matrix gone singular. The run adds advice on how the particles move.
+struct GeometryFailure : RunFailure {
+  using RunFailure::RunFailure;
+};
 
 /// Maps a prescribable Component to the field it sets: velocity axis (>= 0) or stress (Voigt).
 template <int Dim>
@@ -351,30 +356,40 @@ class Solver {
   }
 
   /// Largest rigid rotation angle |½(∂u_y/∂x − ∂u_x/∂y)| of the accumulated displacement
-  /// (2D; 0 in 1D), for the "needs jaumann" warning. Virtual displacements are cell-vertex
-  /// averages; the gradient uses the step-2 weights.
-  double max_rotation() const {
+  /// (2D; 0 in 1D), for the "needs jaumann" warning; with axis_traction_only, over the particles
+  /// of axis-aligned traction edges only (their frame does not turn: the "use outward" warning).
+  /// Virtual displacements are cell-vertex averages; the gradient uses the step-2 weights.
+  double max_rotation(bool axis_traction_only = false) const {
     if constexpr (Dim == 1) {
       return 0;
     } else {
       switch (strategy_.pairs) {
-        case PairStrategy::Cached: return max_rotation_with(to_real_.cached());
-        case PairStrategy::Recomputed: return max_rotation_with(to_real_.recomputed());
-        case PairStrategy::CellWalk: return max_rotation_with(to_real_.cell_walk());
+        case PairStrategy::Cached: return max_rotation_with(to_real_.cached(), axis_traction_only);
+        case PairStrategy::Recomputed:
+          return max_rotation_with(to_real_.recomputed(), axis_traction_only);
+        case PairStrategy::CellWalk:
+          return max_rotation_with(to_real_.cell_walk(), axis_traction_only);
       }
       return 0;
     }
   }
 
   template <class Pairs>
-  double max_rotation_with(const Pairs& pairs) const {
+  double max_rotation_with(const Pairs& pairs, bool axis_traction_only) const {
     const auto u = disp_;
     const auto cells = cells_;
     const auto bg = to_real_.big_g;
+    const auto grp = real_.group();
+    const auto traction = traction_;
     double worst = 0;
     Kokkos::parallel_reduce(
         "tsph::diagnostics::max_rotation", Kokkos::RangePolicy<ExecSpace>(exec_, 0, real_.size()),
         KOKKOS_LAMBDA(const int i, double& m) {
+          if (axis_traction_only) {
+            const int c = grp(i);
+            const int axis = c >= 0 ? traction(c) : -1;
+            if (axis != 0 && axis != 1) return;
+          }
           Scalar dux_dy = 0, duy_dx = 0;
           pairs.for_each(i, [&](int k, Scalar, const Scalar(&g)[Dim]) {
             const Scalar ux = (u[0](cells(k, 0)) + u[0](cells(k, 1)) + u[0](cells(k, 2))) / 3;
@@ -592,14 +607,14 @@ class Solver {
     if (bad != INT_MAX) {
       if (Dim == 1 || mesh_fresh_) {
         Kokkos::Profiling::popRegion();
-        throw RunFailure("at step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
+        throw GeometryFailure("at step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
                          " s): virtual cell " + std::to_string(bad) + " of " + cell_text(bad) +
                          " is inverted or degenerate: real particles crossed");
       }
       retriangulate(bad);
       if (const int still = cell_geometry(); still != INT_MAX) {
         Kokkos::Profiling::popRegion();
-        throw RunFailure("at step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
+        throw GeometryFailure("at step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
                          " s): a degenerate cell remains after re-triangulation, virtual cell " +
                          std::to_string(still) + " of " + cell_text(still) +
                          ": real particles crossed or coincide");
@@ -690,7 +705,7 @@ class Solver {
     try {
       mesh = outline_mesh(x, y, outline);
     } catch (const std::runtime_error& e) {
-      throw RunFailure("at step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
+      throw GeometryFailure("at step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
                        " s): virtual cell " + std::to_string(trigger) + " of " +
                        cell_text(trigger) + " degraded, and re-triangulating fails: " + e.what());
     }
@@ -747,7 +762,7 @@ class Solver {
   void report(const WeightReport& r, const Set& set, const char* which) const {
     if (r.singular_target < 0) return;
     auto h = set.to_host();
-    throw RunFailure(std::string("at step ") + std::to_string(step_) + ": the correction matrix of " +
+    throw GeometryFailure(std::string("at step ") + std::to_string(step_) + ": the correction matrix of " +
                      which + " particle " + std::to_string(r.singular_target) + " at " +
                      position_text(h, r.singular_target) + " is singular or badly conditioned (" +
                      std::to_string(r.singular_neighbours) +

@@ -16,7 +16,8 @@
 //   unconstrained step-2 value; several traction groups at one particle are applied in group order,
 //   each from the unconstrained values.
 // - traction_normal = "outward" (scene.hpp): the edge's neighbours from the boundary edges of the
-//   given mesh; its frame Q = [n t] at tⁿ, t^{n+½}, t^{n+1} from the neighbours at x + τv
+//   given mesh (at a corner with a side that is not such an edge, the particle itself stands for
+//   the neighbour on that side); its frame Q = [n t] at tⁿ, t^{n+½}, t^{n+1} from the neighbours at x + τv
 //   (τ = 0, Δt/2, Δt; all 0 with fixed particles); §5.2: σ̄' = Qᵀσ̄Q at t^{n+½} with σ'_nn, σ'_nt
 //   replaced; §5.4: σ_tt^{n+1} = (Qⁿᵀσⁿ Qⁿ)_tt + ν̄(σ_nn^{n+1} − (Qⁿᵀσⁿ Qⁿ)_nn) + Δt Ē t·L·t,
 //   σ^{n+1} = Q^{n+1} [σ_nn σ_nt; σ_nt σ_tt] Q^{n+1}ᵀ.
@@ -407,6 +408,24 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
     if (pre[i].outward && (pre[i].prev < 0 || pre[i].next < 0))
       throw std::runtime_error("reference: particle " + std::to_string(i) +
                                " of an outward edge is not on the mesh boundary");
+  // A corner of an outward edge with a side that is not one: the edge's own normal, from the
+  // neighbour on the edge (the union of §5.6).
+  {
+    std::vector<int> prev(N), next(N);
+    for (int i = 0; i < N; ++i) {
+      prev[i] = pre[i].prev;
+      next[i] = pre[i].next;
+      if (!pre[i].outward) continue;
+      const bool prev_on = pre[pre[i].prev].outward != nullptr;
+      const bool next_on = pre[pre[i].next].outward != nullptr;
+      if (!prev_on && next_on) prev[i] = i;
+      if (!next_on && prev_on) next[i] = i;
+    }
+    for (int i = 0; i < N; ++i) {
+      pre[i].prev = prev[i];
+      pre[i].next = next[i];
+    }
+  }
 
   // Geometry and masses.
   RefGeometry geo = cell_geometry(dim, mesh, st.x);
