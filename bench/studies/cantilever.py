@@ -180,7 +180,7 @@ def main():
         ax[1].plot(e["t"], e["total"] / e["total"][0], label=label)
     ax[1].set_xlabel("t (s)")
     ax[1].set_ylabel("E / E(0)")
-    ax[1].set_title("energy; 'corners': σ_xy = 0 at the clamp's corners too")
+    ax[1].set_title("energy; 'corners': the free edges' σ_nn = σ_nt = 0 at the clamp's corners too")
     ax[1].legend()
     fig.tight_layout()
     fig.savefig(os.path.join(a.out, "cantilever.png"), dpi=90)
