@@ -25,12 +25,16 @@ namespace fs = std::filesystem;
 using tsph::testing::read_csv;
 using tsph::testing::Table;
 
-std::string case_path() { return std::string(TSPH_SOURCE_DIR) + "/cases/stability/cantilever.toml"; }
+std::string case_path() {
+  return std::string(TSPH_SOURCE_DIR) + "/cases/stability/cantilever.toml";
+}
 std::string test_scene(const std::string& name) {
   return std::string(TSPH_SOURCE_DIR) + "/tests/scenes/" + name + ".toml";
 }
 
-fs::path out_dir(const std::string& dir) { return fs::path(TSPH_BINARY_DIR) / "cantilever_out" / dir; }
+fs::path out_dir(const std::string& dir) {
+  return fs::path(TSPH_BINARY_DIR) / "cantilever_out" / dir;
+}
 
 tsph::RunSummary run(const tsph::Scene& scene, const std::string& dir) {
   tsph::RunOptions o;
@@ -51,8 +55,8 @@ double timoshenko_period(double E, double nu, double rho, double h, double L) {
   const auto det = [&](double w) {
     using State = std::array<double, 4>;  // w, w', ψ, ψ'
     const auto f = [&](const State& y) {
-      return State{y[1], y[3] - rho * w * w * y[0] / (k * G),
-                   y[3], -(rho * I * w * w * y[2] + k * G * A * (y[1] - y[2])) / (E * I)};
+      return State{y[1], y[3] - rho * w * w * y[0] / (k * G), y[3],
+                   -(rho * I * w * w * y[2] + k * G * A * (y[1] - y[2])) / (E * I)};
     };
     double c[2][2];
     for (int s = 0; s < 2; ++s) {
@@ -74,7 +78,8 @@ double timoshenko_period(double E, double nu, double rho, double h, double L) {
     }
     return c[0][0] * c[1][1] - c[0][1] * c[1][0];
   };
-  const double w_eb = 1.875104068711961 * 1.875104068711961 * std::sqrt(E * I / (rho * A)) / (L * L);
+  const double w_eb =
+      1.875104068711961 * 1.875104068711961 * std::sqrt(E * I / (rho * A)) / (L * L);
   double lo = 0.8 * w_eb, hi = w_eb;
   EXPECT_LT(det(lo) * det(hi), 0) << "no root below Euler-Bernoulli's ω";
   for (int it = 0; it < 80; ++it) {
@@ -138,8 +143,8 @@ TEST(Cantilever, TimoshenkoReference) {
   // on the same equations: 1.24776 s, docs/stability/cantilever.md). (The shooting loses digits
   // as L/h grows: its two solutions share a boundary layer growing like e^(2 L/h).)
   const double h = 0.2, L = 2.0, E = 1e7, rho = 1000, I = h * h * h / 12;
-  const double t_eb = 2 * M_PI / (1.875104068711961 * 1.875104068711961 *
-                                  std::sqrt(E * I / (rho * h)) / (L * L));
+  const double t_eb =
+      2 * M_PI / (1.875104068711961 * 1.875104068711961 * std::sqrt(E * I / (rho * h)) / (L * L));
   std::cout << "[ measured ] Timoshenko T1 = " << T_TIMOSHENKO << " s, Euler-Bernoulli " << t_eb
             << " s\n";
   EXPECT_GT(T_TIMOSHENKO / t_eb, 1.005);
@@ -185,9 +190,9 @@ TEST(Cantilever, MovingParticlesFourPeriods) {
   const Table e = read_csv(out_dir("moving") / "energy.csv");
   const double t_moving = fitted_period(read_csv(out_dir("moving") / "probes.csv"), 3.0, 7.0);
   const double t_fixed = fitted_period(read_csv(out_dir("fixed") / "probes.csv"), 3.0, 7.0);
-  std::cout << "[ measured ] moving: energy change " << relative_energy_change(e)
-            << ", max E/E0 " << max_relative_energy(e) << ", period " << t_moving
-            << " s (fixed " << t_fixed << " s)\n";
+  std::cout << "[ measured ] moving: energy change " << relative_energy_change(e) << ", max E/E0 "
+            << max_relative_energy(e) << ", period " << t_moving << " s (fixed " << t_fixed
+            << " s)\n";
   EXPECT_LT(std::abs(relative_energy_change(e)), 0.05);
   EXPECT_LE(max_relative_energy(e), 1.0 + 1e-3);
   EXPECT_NEAR(t_moving / t_fixed, 1.0, 5e-3);
@@ -244,12 +249,15 @@ TEST(Cantilever, ClampedCornerOfAnOutwardEdgeTakesTheEdgesNormal) {
   const tsph::InitialState init = tsph::build_initial_state(scene);
   int clamp_corners = 0, free_corners = 0;
   for (std::size_t i = 0; i < init.size(); ++i) {
-    const bool corner = (init.x[i] == 0.0 || init.x[i] == 2.0) && (init.y[i] == 0.0 || init.y[i] == 0.2);
+    const bool corner =
+        (init.x[i] == 0.0 || init.x[i] == 2.0) && (init.y[i] == 0.0 || init.y[i] == 0.2);
     if (!corner) continue;
     ASSERT_GE(init.edge_prev[i], 0);
     const bool one_sided = init.edge_prev[i] == int(i) || init.edge_next[i] == int(i);
-    if (init.x[i] == 0.0) clamp_corners += one_sided;
-    else free_corners += !one_sided;
+    if (init.x[i] == 0.0)
+      clamp_corners += one_sided;
+    else
+      free_corners += !one_sided;
   }
   EXPECT_EQ(clamp_corners, 2);
   EXPECT_EQ(free_corners, 2);

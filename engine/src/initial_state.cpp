@@ -400,11 +400,12 @@ InitialState build_initial_state(const Scene& scene) {
       // Where the edge meets a side that is not one (a corner with a clamped side), its normal
       // is this edge's own, from its neighbour on the edge: the union of §5.6, not the
       // bisector of the two sides (that zeroes σ_nn, σ_nt on a diagonal at a clamped corner and
-      // drives an odd-even velocity mode along the free edge; tests/test_stability.cpp
-      // FreeEdges.ClampedCornerOfAnOutwardEdgeTakesTheEdgesNormal).
+      // drives an odd-even velocity mode along the free edge; tests/test_cantilever.cpp
+      // Cantilever.ClampedCornerOfAnOutwardEdgeTakesTheEdgesNormal).
       const auto on_edge = [&](int p) {
         const int cp = s.combination[std::size_t(p)];
-        return cp >= 0 && s.combinations[std::size_t(cp)].traction_axis == BoundaryCombination::OUTWARD;
+        return cp >= 0 &&
+               s.combinations[std::size_t(cp)].traction_axis == BoundaryCombination::OUTWARD;
       };
       const bool prev_on = on_edge(prev[i]), next_on = on_edge(next[i]);
       s.edge_prev[i] = prev_on || !next_on ? prev[i] : int(i);

@@ -2,6 +2,7 @@
 // The templated body of run_scene, instantiated in run_1d.cpp and run_2d.cpp.
 #include <Kokkos_Core.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -314,6 +315,9 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
 
   // The scene may need an effect it left out: say so once, with the measured value.
   bool warned_strain = false, warned_rotation = false, warned_edge_rotation = false;
+  const bool any_axis_traction = std::any_of(
+      init.combinations.begin(), init.combinations.end(),
+      [](const BoundaryCombination& c) { return c.traction_axis == 0 || c.traction_axis == 1; });
   auto effect_warnings = [&](double e) {  // e: the largest strain, from most_strained()
     if (!Effects::moving_particles && !warned_strain) {
       if (e > STRAIN_WARNING) {
@@ -337,15 +341,15 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     }
     // An axis-aligned traction edge keeps its x/y frame while moving particles turn it: its
     // traction then does work it should not (a traction-free cantilever gains energy).
-    if (Dim == 2 && Effects::moving_particles && !warned_edge_rotation) {
+    if (Dim == 2 && Effects::moving_particles && any_axis_traction && !warned_edge_rotation) {
       const double r = solver.max_rotation(true);
       if (r > ROTATION_WARNING_RAD) {
         warned_edge_rotation = true;
         sum.warnings.push_back(
             "an axis-aligned traction edge (stress_nn, stress_nt as x/y components) has turned "
-            "by " + std::to_string(r * 180 / M_PI) + " degrees at step " +
-            std::to_string(solver.step_count()) +
-            ": its frame does not turn with it (above " +
+            "by " +
+            std::to_string(r * 180 / M_PI) + " degrees at step " +
+            std::to_string(solver.step_count()) + ": its frame does not turn with it (above " +
             std::to_string(ROTATION_WARNING_RAD * 180 / M_PI) +
             " degrees); traction_normal = \"outward\" does");
       }

@@ -693,7 +693,7 @@ std::vector<BoundaryGroup> parse_boundaries(const TableReader& root, int dim) {
     // stress_xx and stress_xy without stress_yy) make a traction edge (method.md §5.4) whether
     // or not the group says traction_normal: σ_tt follows the constrained law. (Without it a
     // fixed-particle cantilever with such free edges gains energy until the runaway guard
-    // stops it; tests/test_stability.cpp FreeEdges.)
+    // stops it; tests/test_cantilever.cpp Cantilever.AxisStressPairsAreTractionEdges.)
     if (dim == 2 && !b.traction) {
       bool has[COMPONENTS] = {};
       for (const auto& [comp, f] : b.prescribed) has[int(comp)] = true;

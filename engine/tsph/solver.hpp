@@ -364,7 +364,8 @@ class Solver {
       return 0;
     } else {
       switch (strategy_.pairs) {
-        case PairStrategy::Cached: return max_rotation_with(to_real_.cached(), axis_traction_only);
+        case PairStrategy::Cached:
+          return max_rotation_with(to_real_.cached(), axis_traction_only);
         case PairStrategy::Recomputed:
           return max_rotation_with(to_real_.recomputed(), axis_traction_only);
         case PairStrategy::CellWalk:
@@ -608,16 +609,17 @@ class Solver {
       if (Dim == 1 || mesh_fresh_) {
         Kokkos::Profiling::popRegion();
         throw GeometryFailure("at step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
-                         " s): virtual cell " + std::to_string(bad) + " of " + cell_text(bad) +
-                         " is inverted or degenerate: real particles crossed");
+                              " s): virtual cell " + std::to_string(bad) + " of " + cell_text(bad) +
+                              " is inverted or degenerate: real particles crossed");
       }
       retriangulate(bad);
       if (const int still = cell_geometry(); still != INT_MAX) {
         Kokkos::Profiling::popRegion();
-        throw GeometryFailure("at step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
-                         " s): a degenerate cell remains after re-triangulation, virtual cell " +
-                         std::to_string(still) + " of " + cell_text(still) +
-                         ": real particles crossed or coincide");
+        throw GeometryFailure(
+            "at step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
+            " s): a degenerate cell remains after re-triangulation, virtual cell " +
+            std::to_string(still) + " of " + cell_text(still) +
+            ": real particles crossed or coincide");
       }
     }
     mesh_fresh_ = false;
@@ -706,8 +708,9 @@ class Solver {
       mesh = outline_mesh(x, y, outline);
     } catch (const std::runtime_error& e) {
       throw GeometryFailure("at step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
-                       " s): virtual cell " + std::to_string(trigger) + " of " +
-                       cell_text(trigger) + " degraded, and re-triangulating fails: " + e.what());
+                            " s): virtual cell " + std::to_string(trigger) + " of " +
+                            cell_text(trigger) +
+                            " degraded, and re-triangulating fails: " + e.what());
     }
     log_.push_back("step " + std::to_string(step_) + " (t = " + std::to_string(t_) +
                    " s): cell " + std::to_string(trigger) +
@@ -762,11 +765,12 @@ class Solver {
   void report(const WeightReport& r, const Set& set, const char* which) const {
     if (r.singular_target < 0) return;
     auto h = set.to_host();
-    throw GeometryFailure(std::string("at step ") + std::to_string(step_) + ": the correction matrix of " +
-                     which + " particle " + std::to_string(r.singular_target) + " at " +
-                     position_text(h, r.singular_target) + " is singular or badly conditioned (" +
-                     std::to_string(r.singular_neighbours) +
-                     " neighbours): raise kernel.support_ratio or check the particle layout");
+    throw GeometryFailure(
+        std::string("at step ") + std::to_string(step_) + ": the correction matrix of " + which +
+        " particle " + std::to_string(r.singular_target) + " at " +
+        position_text(h, r.singular_target) + " is singular or badly conditioned (" +
+        std::to_string(r.singular_neighbours) +
+        " neighbours): raise kernel.support_ratio or check the particle layout");
   }
 
   /// Runs add(sums, source, a, g̃) over every pair of every target, then finish(target, sums),

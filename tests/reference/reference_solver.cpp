@@ -17,9 +17,9 @@
 //   each from the unconstrained values.
 // - traction_normal = "outward" (scene.hpp): the edge's neighbours from the boundary edges of the
 //   given mesh (at a corner with a side that is not such an edge, the particle itself stands for
-//   the neighbour on that side); its frame Q = [n t] at tⁿ, t^{n+½}, t^{n+1} from the neighbours at x + τv
-//   (τ = 0, Δt/2, Δt; all 0 with fixed particles); §5.2: σ̄' = Qᵀσ̄Q at t^{n+½} with σ'_nn, σ'_nt
-//   replaced; §5.4: σ_tt^{n+1} = (Qⁿᵀσⁿ Qⁿ)_tt + ν̄(σ_nn^{n+1} − (Qⁿᵀσⁿ Qⁿ)_nn) + Δt Ē t·L·t,
+//   the neighbour on that side); its frame Q = [n t] at tⁿ, t^{n+½}, t^{n+1} from the neighbours at
+//   x + τv (τ = 0, Δt/2, Δt; all 0 with fixed particles); §5.2: σ̄' = Qᵀσ̄Q at t^{n+½} with σ'_nn,
+//   σ'_nt replaced; §5.4: σ_tt^{n+1} = (Qⁿᵀσⁿ Qⁿ)_tt + ν̄(σ_nn^{n+1} − (Qⁿᵀσⁿ Qⁿ)_nn) + Δt Ē t·L·t,
 //   σ^{n+1} = Q^{n+1} [σ_nn σ_nt; σ_nt σ_tt] Q^{n+1}ᵀ.
 // - 1D: prescriptions of velocity_y, stress_yy, stress_xy are ignored (they have no slot).
 // - time.step2_geometry = "midpoint" (moving particles only): step 2's L and stress gradients are
