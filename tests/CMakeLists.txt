@@ -209,12 +209,12 @@ set_tests_properties(unit_tensile unit_disk PROPERTIES ENVIRONMENT "OMP_PROC_BIN
 
 # BEGIN cantilever (owner: stability suite)
 # The cantilever (cases/stability/cantilever.toml, docs/stability/cantilever.md): end-to-end runs
-# of 205 to 2737 particles, against a Timoshenko beam; one run, on 2 threads.
+# of 205 to 2737 particles, against a Timoshenko beam; one run, on 1 thread (as unit_stability).
 add_executable(unit_cantilever test_main.cpp test_cantilever.cpp)
 target_include_directories(unit_cantilever PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(unit_cantilever PRIVATE tsph::engine GTest::gtest Eigen3::Eigen)
 target_compile_definitions(unit_cantilever PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                    TSPH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
-add_test(NAME unit_cantilever COMMAND unit_cantilever --kokkos-threads=2)
+add_test(NAME unit_cantilever COMMAND unit_cantilever --kokkos-threads=1)
 set_tests_properties(unit_cantilever PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
 # END cantilever
