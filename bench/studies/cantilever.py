@@ -34,7 +34,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CASE = os.path.join(ROOT, "cases", "stability", "cantilever.toml")
 CORNERS = os.path.join(ROOT, "tests", "scenes", "cantilever_outward_corners.toml")
 E, NU, RHO, H, L = 1e7, 0.3, 1000.0, 0.2, 2.0
