@@ -194,6 +194,43 @@ TEST(Cases, CrackHalfModelBothExtractions) {
   EXPECT_LT(energy_imbalance(e), 0.01);
 }
 
+TEST(Cases, CrackHalfModelMovingParticlesWithFieldAdvection) {
+  // The half model with moving particles and Jaumann. With the particles moved by their own
+  // velocities (method.md §6) the mouth's corner particle drifts up the left edge until, at step
+  // 107 of 147, its correction matrix has 2 virtual neighbours: the run stops, says so, and
+  // advises time.advection = "field". With it the run completes: measured stress fit 1.838 %,
+  // J integral 0.583 % from 2 × Freund (fixed particles: 1.553 %, 0.215 %); the faces and the
+  // loaded edge turn by more than a degree in their x/y frames, which the run warns of.
+  const auto run = [](const std::string& dir, const std::vector<std::string>& sets) {
+    std::vector<std::string> all = {"output.snapshot_every=0",
+                                    "effects=[\"moving-particles\",\"jaumann\"]"};
+    all.insert(all.end(), sets.begin(), sets.end());
+    const fs::path out = fs::path(TSPH_BINARY_DIR) / "cases_out" / dir;
+    fs::remove_all(out);
+    tsph::RunOptions o;
+    o.out_dir = out.string();
+    tsph::run_scene(tsph::load_scene(case_path("crack_half"), all), o);
+    std::ifstream in(out / "summary.json");
+    return nlohmann::json::parse(in);
+  };
+  const nlohmann::json own = run("crack_half_moving", {});
+  ASSERT_EQ(own.at("status"), "failed");
+  const std::string m = own.at("message");
+  EXPECT_NE(m.find("correction matrix"), std::string::npos) << m;
+  EXPECT_NE(m.find("time.advection = \"field\""), std::string::npos) << m;
+  const nlohmann::json field = run("crack_half_moving_field", {"time.advection=\"field\""});
+  ASSERT_EQ(field.at("status"), "ok") << field.at("message");
+  std::cout << "[ measured ] crack half model, moving particles, field advection: K "
+            << error(field, "K_normalised") << " %, K_J " << error(field, "K_J_normalised")
+            << " %\n";
+  EXPECT_LT(error(field, "K_normalised"), 5.0);
+  EXPECT_LT(error(field, "K_J_normalised"), 1.0);
+  bool warned = false;
+  for (const auto& w : field.at("warnings"))
+    warned = warned || w.get<std::string>().find("has turned by") != std::string::npos;
+  EXPECT_TRUE(warned) << field.at("warnings");
+}
+
 TEST(Cases, CrackAlongYIsTheCrackAlongXTurned) {
   // tests/scenes/crack_along_{x,y}.toml: one problem, turned by 90°. The fields agree to
   // round-off (K_J, the opening velocity); the stress fit's window [0.1, 0.3) m must select the
