@@ -765,23 +765,26 @@ TEST(SceneErrors, TractionNormalNotAnAxis) {
 
 // A group prescribing σ_nn and σ_nt of an axis edge is a traction edge (method.md §5.4) without
 // traction_normal: stress_yy + stress_xy → normal axis y, stress_xx + stress_xy → axis x. All three
-// stresses (a corner-like group) or σ_xy alone (a roller's half) are not.
+// stresses (a corner-like group), σ_xy alone (a roller's half), or the pair that is σ_tt and σ_nt
+// of the group's own edge (stress_xx + stress_xy on y_m = c) are not.
 TEST(Scene, AxisStressPairIsATractionEdge) {
-  const auto top = [](const std::string& stresses) {
-    return parse_scene(replaced(PLATE_2D,
-                                "stress_yy = { sine = 5e8, frequency_hz = 100.0, phase_rad = 0.1, "
-                                "offset = 2.0 }\nstress_xy = 0\ntraction_normal = [0, 1]",
-                                stresses),
-                       NAME)
-        .boundaries[0];
+  const std::string TOP = "stress_yy = { sine = 5e8, frequency_hz = 100.0, phase_rad = 0.1, "
+                          "offset = 2.0 }\nstress_xy = 0\ntraction_normal = [0, 1]";
+  const auto top = [&](const std::string& stresses) {  // where = { y_m = 0.0 }
+    return parse_scene(replaced(PLATE_2D, TOP, stresses), NAME).boundaries[0];
+  };
+  const auto side = [&](const std::string& stresses) {  // where = { segment_m = [0, -2, 0, 0] }
+    return parse_scene(replaced(PLATE_2D, "velocity_x = 0", stresses), NAME).boundaries[1];
   };
   const BoundaryGroup yy = top("stress_yy = 0\nstress_xy = 0");
   EXPECT_TRUE(yy.traction);
   EXPECT_FALSE(yy.outward);
   EXPECT_EQ(yy.normal, (std::array<double, 2>{0, 1}));
-  const BoundaryGroup xx = top("stress_xx = 0\nstress_xy = 0");
+  const BoundaryGroup xx = side("stress_xx = 0\nstress_xy = 0");
   EXPECT_TRUE(xx.traction);
   EXPECT_EQ(xx.normal, (std::array<double, 2>{1, 0}));
+  EXPECT_FALSE(top("stress_xx = 0\nstress_xy = 0").traction);   // σ_tt, σ_nt of a horizontal edge
+  EXPECT_FALSE(side("stress_yy = 0\nstress_xy = 0").traction);  // and of a vertical one
   EXPECT_FALSE(top("stress_xx = 0\nstress_yy = 0\nstress_xy = 0").traction);
   EXPECT_FALSE(top("stress_xy = 0").traction);
   EXPECT_FALSE(top("stress_yy = 0").traction);

@@ -694,14 +694,23 @@ std::vector<BoundaryGroup> parse_boundaries(const TableReader& root, int dim) {
     // or not the group says traction_normal: σ_tt follows the constrained law. (Without it a
     // fixed-particle cantilever with such free edges gains energy until the runaway guard
     // stops it; tests/test_cantilever.cpp Cantilever.AxisStressPairsAreTractionEdges.)
+    // Not where the selector names the other axis's edge (σ_yy, σ_xy on x_m = c: σ_tt and σ_nt).
     if (dim == 2 && !b.traction) {
       bool has[COMPONENTS] = {};
       for (const auto& [comp, f] : b.prescribed) has[int(comp)] = true;
       const bool xx = has[int(Component::StressXX)], yy = has[int(Component::StressYY)],
                  xy = has[int(Component::StressXY)];
-      if (xy && yy != xx) {
+      const auto& a = b.where.a;
+      const bool vertical = b.where.kind == Selector::Kind::LineX ||
+                            (b.where.kind == Selector::Kind::Segment && a[0] == a[2]);
+      const bool horizontal = b.where.kind == Selector::Kind::LineY ||
+                              (b.where.kind == Selector::Kind::Segment && a[1] == a[3]);
+      if (xy && yy && !xx && !vertical) {
         b.traction = true;
-        b.normal = yy ? std::array<double, 2>{0, 1} : std::array<double, 2>{1, 0};
+        b.normal = {0, 1};
+      } else if (xy && xx && !yy && !horizontal) {
+        b.traction = true;
+        b.normal = {1, 0};
       }
     }
     groups.push_back(std::move(b));
