@@ -98,7 +98,9 @@
 //                                             prescribes σ_nn and σ_nt of an axis edge
 //                                             (stress_yy + stress_xy without stress_xx, or
 //                                             stress_xx + stress_xy without stress_yy) is a
-//                                             traction edge on that axis without it
+//                                             traction edge on that axis without it, unless
+//                                             its selector is the other axis's line (x_m or a
+//                                             vertical segment_m for the first pair)
 //   traction_normal = "outward"               a traction edge of any shape whose (n, t) frame
 //                                             turns with the body: every particle of the group
 //                                             must lie on the boundary of the virtual cells
