@@ -213,6 +213,39 @@ TEST(Cantilever, OwnVelocityAdvectionCrossesNearTheClampAndSaysSo) {
   EXPECT_NE(r.message.find("time.advection = \"field\""), std::string::npos) << r.message;
 }
 
+TEST(Cantilever, LongRunGrowsAModeAtKappa18AndTheGuardStopsIt) {
+  // Failure shown, and caught: fixed particles, 81 × 9, κ = 1.8, C = 0.8, 40 s (32 periods). The
+  // energy falls slowly for 16 periods (−2.6 % at 21 s), then a mode grows and the runaway
+  // guard stops the run at 35.2 s, naming a particle mid-span (at (1.025, 0.075) initially). Not the clamp's corners and not the free end's (the same with either treated
+  // otherwise, docs/stability/cantilever.md); C = 0.5 delays it to 58.8 s. With κ = 1.4 the
+  // same 40 s complete, never above E(0), but lose 55.9 % of the energy.
+  const auto r = run(tsph::load_scene(case_path(), {"effects=[]", "time.end_s=40.0",
+                                                    "output.probe_every=1000",
+                                                    "output.energy_every=2000"}),
+                     "long_k18");
+  std::cout << "[ measured ] κ 1.8, 40 s: " << r.status << " at t = " << r.simulated_time_s
+            << " s: " << r.message.substr(0, 120) << "\n";
+  EXPECT_EQ(r.status, "failed");
+  EXPECT_NE(r.message.find("runaway energy"), std::string::npos) << r.message;
+  EXPECT_GT(r.simulated_time_s, 16 * T_TIMOSHENKO);
+  const Table before = read_csv(out_dir("long_k18") / "energy.csv");
+  double worst_early = 0;  // the largest E/E(0) in the first 16 periods
+  for (std::size_t k = 0; k < before["t"].size(); ++k)
+    if (before["t"][k] < 16 * T_TIMOSHENKO)
+      worst_early = std::max(worst_early, before["total"][k] / before["total"].front());
+  EXPECT_LE(worst_early, 1.0 + 1e-3);
+  const auto k14 = run(tsph::load_scene(case_path(), {"effects=[]", "time.end_s=40.0",
+                                                      "kernel.support_ratio=1.4",
+                                                      "output.probe_every=1000",
+                                                      "output.energy_every=2000"}),
+                       "long_k14");
+  ASSERT_EQ(k14.status, "ok") << k14.message;
+  const Table e = read_csv(out_dir("long_k14") / "energy.csv");
+  std::cout << "[ measured ] κ 1.4, 40 s: energy change " << relative_energy_change(e)
+            << ", max E/E0 " << max_relative_energy(e) << "\n";
+  EXPECT_LE(max_relative_energy(e), 1.0 + 1e-3);
+}
+
 TEST(Cantilever, AxisStressPairsAreTractionEdges) {
   // Free edges written as stress_yy = stress_xy = 0 (stress_xx = stress_xy = 0 at the end)
   // without traction_normal are traction edges, σ_tt by the constrained law (method.md §5.4).

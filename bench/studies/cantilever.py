@@ -12,7 +12,10 @@ its first bending mode) run with $TSPH_BUILD/engine/tsph-engine:
    of method.md §5.6) at 81 × 9 and 161 × 17;
 3. the case with σ_xy = 0, or σ_yy = 0, prescribed at the clamp's two corners (fixed
    particles, 10 s): which of the corner's stresses makes the energy grow;
-4. the case with the particles moved by their own velocities (time.advection = "trapezoid").
+4. the case with the particles moved by their own velocities (time.advection = "trapezoid");
+5. long runs, 60 s (48 periods), at 81 × 9: fixed particles at κ = 1.8 (C = 0.8 and 0.5) and
+   1.4, with the free end's corners held by σ = 0, with the clamp's corners in the free edges,
+   and the case itself.
 
 Writes DIR (default docs/stability/): cantilever.csv (one row per run), cantilever.png and
 cantilever.md, whose figures are all computed here from the runs' own output files.
@@ -139,6 +142,12 @@ def main():
              ("corners 81,9", CORNERS, ["particles.count=[81,9]", "time.end_s=10.0"]),
              ("corners 161,17", CORNERS, ["particles.count=[161,17]", "time.end_s=10.0"]),
              ("trapezoid", CASE, ['time.advection="trapezoid"'])]
+    sparse = ["time.end_s=60.0", "output.probe_every=1000", "output.energy_every=2000"]
+    jobs += [("long 1.8 C 0.8", CASE, fixed + sparse),
+             ("long 1.8 C 0.5", CASE, fixed + sparse + ["time.courant=0.5"]),
+             ("long 1.4 C 0.8", CASE, fixed + sparse + ["kernel.support_ratio=1.4"]),
+             ("long moving", CASE, sparse),
+             ("long clamp corners", CORNERS, sparse + ["particles.count=[81,9]"])]
     with tempfile.TemporaryDirectory() as tmp, cf.ThreadPoolExecutor(2) as ex:
         # The case with one stress component prescribed at the clamp's two corners as well.
         for comp in ("stress_xy", "stress_yy"):
@@ -150,6 +159,19 @@ def main():
                               f"where = {{ box_m = [0.0, {y}, 0.0, {y}], tol_m = 1e-3 }}\n"
                               f"{comp} = 0.0\n")
             jobs.append((f"corner {comp}", path, fixed))
+        # The free end's corners held by σ = 0 (all three) instead of the outward edges.
+        path = os.path.join(tmp, "end_corners.toml")
+        with open(CASE) as src, open(path, "w") as dst:
+            text = src.read()
+            for y in ("0.0", "0.2"):
+                text = text.replace(f"box_m = [0.01, {y}, 2.0, {y}]", f"box_m = [0.01, {y}, 1.99, {y}]")
+            text = text.replace('where = { x_m = 2.0 }', 'where = { box_m = [2.0, 0.01, 2.0, 0.19], tol_m = 1e-3 }')
+            dst.write(text)
+            for k, y in enumerate((0.0, 0.2)):
+                dst.write(f'\n[[boundary]]\nname = "end_corner{k}"\n'
+                          f"where = {{ box_m = [2.0, {y}, 2.0, {y}], tol_m = 1e-3 }}\n"
+                          "stress_xx = 0.0\nstress_yy = 0.0\nstress_xy = 0.0\n")
+        jobs.append(("long end corners", path, fixed + sparse))
         results = list(ex.map(lambda j: run(*j, tmp), jobs))
     rows = [r for r, _, _ in results]
     by = {r["label"]: (r, e, p) for r, e, p in results}
@@ -236,6 +258,23 @@ def main():
         "corners to the clamp.",
         "",
         "![cantilever](cantilever.png)",
+        "",
+        "## Long runs (60 s, 48 periods)",
+        "",
+        "| run | status | stopped at (s) | E/E(0) at 21 s | E/E(0), last sample (every 2000 steps) | message |",
+        "|---|---|---|---|---|---|",
+    ]
+    for label, what in (("long 1.8 C 0.8", "fixed, κ = 1.8, C = 0.8 (the case's)"),
+                        ("long 1.8 C 0.5", "fixed, κ = 1.8, C = 0.5"),
+                        ("long 1.4 C 0.8", "fixed, κ = 1.4, C = 0.8"),
+                        ("long end corners", "fixed, κ = 1.8, the free end's corners σ = 0"),
+                        ("long clamp corners", "fixed, κ = 1.8, the clamp's corners in the free edges"),
+                        ("long moving", "the case: moving particles, κ = 1.8")):
+        x, e, _ = by[label]
+        at21 = e["total"][min(np.searchsorted(e["t"], 21.0), len(e["t"]) - 1)] / e["total"][0]
+        md.append(f"| {what} | {x['status']} | {x['simulated_s']:.2f} | {at21:.4f} "
+                  f"| {e['total'][-1] / e['total'][0]:.4f} | {x['message'][:90]} |")
+    md += [
         "",
         "## The particles moved by their own velocities",
         "",
