@@ -115,7 +115,8 @@ double fitted_period(const Table& p, double w_lo, double w_hi) {
   const double g = 0.5 * (std::sqrt(5.0) - 1);
   for (int it = 0; it < 60; ++it) {
     const double c = b - g * (b - a), d = a + g * (b - a);
-    if (residual(c) < residual(d))
+    const double rc = residual(c), rd = residual(d);
+    if (rc < rd)
       b = d;
     else
       a = c;

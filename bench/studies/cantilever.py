@@ -91,7 +91,8 @@ def fitted_period(t, u):
     g = 0.5 * (math.sqrt(5) - 1)
     for _ in range(60):
         c, d = b - g * (b - a), a + g * (b - a)
-        if residual(c) < residual(d):
+        rc, rd = residual(c), residual(d)
+        if rc < rd:
             b = d
         else:
             a = c
