@@ -140,8 +140,8 @@ const double T_TIMOSHENKO = timoshenko_period(1e7, 0.3, 1000, 0.2, 2.0);
 
 TEST(Cantilever, TimoshenkoReference) {
   // Shear and rotary inertia lengthen Euler-Bernoulli's period 2π L² / (β₁² √(EI/(ρA))) =
-  // 1.2381 s by a little under 1 % at L/h = 10 (measured 1.24776 s; scipy's solve_ivp + brentq
-  // on the same equations: 1.24776 s, docs/stability/cantilever.md). (The shooting loses digits
+  // 1.2381 s by a little under 1 % at L/h = 10 (measured 1.24776 s; bench/studies/cantilever.py
+  // finds the same in numpy, docs/stability/cantilever.md). (The shooting loses digits
   // as L/h grows: its two solutions share a boundary layer growing like e^(2 L/h).)
   const double h = 0.2, L = 2.0, E = 1e7, rho = 1000, I = h * h * h / 12;
   const double t_eb =
