@@ -201,6 +201,7 @@ TEST(Cases, CrackHalfModelMovingParticlesWithFieldAdvection) {
   // advises time.advection = "field". With it the run completes: measured stress fit 1.838 %,
   // J integral 0.583 % from 2 × Freund (fixed particles: 1.553 %, 0.215 %); the faces and the
   // loaded edge turn by more than a degree in their x/y frames, which the run warns of.
+  // (Not run_case: the crack writes no probes.csv.)
   const auto run = [](const std::string& dir, const std::vector<std::string>& sets) {
     std::vector<std::string> all = {"output.snapshot_every=0",
                                     "effects=[\"moving-particles\",\"jaumann\"]"};

@@ -410,21 +410,12 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
                                " of an outward edge is not on the mesh boundary");
   // A corner of an outward edge with a side that is not one: the edge's own normal, from the
   // neighbour on the edge (the union of §5.6).
-  {
-    std::vector<int> prev(N), next(N);
-    for (int i = 0; i < N; ++i) {
-      prev[i] = pre[i].prev;
-      next[i] = pre[i].next;
-      if (!pre[i].outward) continue;
-      const bool prev_on = pre[pre[i].prev].outward != nullptr;
-      const bool next_on = pre[pre[i].next].outward != nullptr;
-      if (!prev_on && next_on) prev[i] = i;
-      if (!next_on && prev_on) next[i] = i;
-    }
-    for (int i = 0; i < N; ++i) {
-      pre[i].prev = prev[i];
-      pre[i].next = next[i];
-    }
+  for (int i = 0; i < N; ++i) {
+    if (!pre[i].outward) continue;
+    const bool prev_on = pre[pre[i].prev].outward != nullptr;  // membership, not neighbours:
+    const bool next_on = pre[pre[i].next].outward != nullptr;  // in place is safe
+    if (!prev_on && next_on) pre[i].prev = i;
+    if (!next_on && prev_on) pre[i].next = i;
   }
 
   // Geometry and masses.
