@@ -251,7 +251,7 @@ TEST(Cantilever, AxisStressPairsAreTractionEdges) {
   // Free edges written as stress_yy = stress_xy = 0 (stress_xx = stress_xy = 0 at the end)
   // without traction_normal are traction edges, σ_tt by the constrained law (method.md §5.4).
   // Fixed particles, 41 × 5, 3 s: the energy within 5 % (measured −3.1 %). Before the rule the
-  // same scene gained energy until the runaway guard stopped it at 1.07 s.
+  // same scene gained energy until the runaway guard stopped it at 1.05 s.
   const auto r = run(tsph::load_scene(test_scene("cantilever_axis_pairs")), "axis_pairs");
   ASSERT_EQ(r.status, "ok") << r.message;
   const Table e = read_csv(out_dir("axis_pairs") / "energy.csv");
