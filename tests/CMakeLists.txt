@@ -218,3 +218,15 @@ target_compile_definitions(unit_cantilever PRIVATE TSPH_SOURCE_DIR="${PROJECT_SO
 add_test(NAME unit_cantilever COMMAND unit_cantilever --kokkos-threads=1)
 set_tests_properties(unit_cantilever PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
 # END cantilever
+
+# BEGIN step_matrix (owner: stability suite)
+# Linear stability by eigenvalues (engine/tsph/step_matrix.hpp, docs/stability/step_matrix.md):
+# dense step matrices of up to 3645 states and their eigenvalues (Eigen), one long run; 1 thread.
+add_executable(unit_step_matrix test_main.cpp test_step_matrix.cpp)
+target_include_directories(unit_step_matrix PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(unit_step_matrix PRIVATE tsph::engine GTest::gtest Eigen3::Eigen)
+target_compile_definitions(unit_step_matrix PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                    TSPH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+add_test(NAME unit_step_matrix COMMAND unit_step_matrix --kokkos-threads=1)
+set_tests_properties(unit_step_matrix PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
+# END step_matrix

@@ -1,0 +1,200 @@
+// Linear stability by eigenvalues (engine/tsph/step_matrix.hpp, docs/stability/step_matrix.md):
+// with fixed particles one step is y = A x, and A's eigenvalues are the scheme's amplification
+// factors on a layout, boundaries included. The figures in the comments come from
+// `./tsph study step-matrix` (numpy) and are recomputed here with Eigen.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <Kokkos_Core.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "csv_table.hpp"
+#include "tsph/run.hpp"
+#include "tsph/scene.hpp"
+#include "tsph/step_matrix.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using tsph::StepMatrix;
+
+std::string stability_case(const std::string& name) {
+  return std::string(TSPH_SOURCE_DIR) + "/cases/stability/" + name + ".toml";
+}
+
+tsph::Scene load(const std::string& name, std::vector<std::string> sets) {
+  sets.push_back("effects=[]");
+  return tsph::load_scene(stability_case(name), sets);
+}
+
+Eigen::MatrixXd to_eigen(const StepMatrix& m) {
+  Eigen::MatrixXd a(m.size, m.size);
+  for (std::size_t i = 0; i < m.size; ++i)
+    for (std::size_t j = 0; j < m.size; ++j) a(Eigen::Index(i), Eigen::Index(j)) = m(i, j);
+  return a;
+}
+
+/// The eigenvalue of largest modulus.
+std::complex<double> top_eigenvalue(const Eigen::MatrixXd& a) {
+  const Eigen::VectorXcd lam = Eigen::EigenSolver<Eigen::MatrixXd>(a, false).eigenvalues();
+  Eigen::Index k = 0;
+  for (Eigen::Index i = 1; i < lam.size(); ++i)
+    if (std::abs(lam(i)) > std::abs(lam(k))) k = i;
+  return lam(k);
+}
+
+/// Orthonormal bases of the even and odd states under the mirror y → y_min + y_max − y of a
+/// rectangle's layout (S v_y = −v_y, S σ_xy = −σ_xy, the other fields kept): {x ± S x}/√2 over
+/// particle pairs, x/1 for particles on the mirror line.
+std::pair<Eigen::MatrixXd, Eigen::MatrixXd> mirror_bases(const StepMatrix& m) {
+  const std::size_t N = m.particles;
+  double y0 = 1e300, y1 = -1e300, dx = 1e300;
+  for (std::size_t i = 0; i < N; ++i) {
+    y0 = std::min(y0, m.x[2 * i + 1]);
+    y1 = std::max(y1, m.x[2 * i + 1]);
+  }
+  for (std::size_t i = 1; i < N; ++i)
+    dx = std::min(dx, std::hypot(m.x[2 * i] - m.x[0], m.x[2 * i + 1] - m.x[1]));
+  std::map<std::pair<long, long>, std::size_t> where;
+  const auto key = [&](double x, double y) {
+    return std::make_pair(std::lround(x / (1e-3 * dx)), std::lround(y / (1e-3 * dx)));
+  };
+  for (std::size_t i = 0; i < N; ++i) where[key(m.x[2 * i], m.x[2 * i + 1])] = i;
+  std::vector<Eigen::VectorXd> even, odd;
+  const int sign[5] = {1, -1, 1, 1, -1};
+  for (std::size_t i = 0; i < N; ++i) {
+    const auto it = where.find(key(m.x[2 * i], y0 + y1 - m.x[2 * i + 1]));
+    if (it == where.end()) throw std::runtime_error("mirror_bases: the layout is not symmetric");
+    const std::size_t j = it->second;
+    if (j < i) continue;
+    for (int f = 0; f < 5; ++f) {
+      Eigen::VectorXd e = Eigen::VectorXd::Zero(Eigen::Index(m.size));
+      const Eigen::Index a = Eigen::Index(f * N + i), b = Eigen::Index(f * N + j);
+      if (j == i) {  // on the mirror line: the field is even (sign +1) or odd (−1) itself
+        e(a) = 1;
+        (sign[f] > 0 ? even : odd).push_back(e);
+        continue;
+      }
+      e(a) = e(b) = 1 / std::sqrt(2.0);  // x + S x for sign +1
+      Eigen::VectorXd o = e;
+      o(b) = -o(b);
+      (sign[f] > 0 ? even : odd).push_back(e);
+      (sign[f] > 0 ? odd : even).push_back(o);
+    }
+  }
+  const auto stack = [&](const std::vector<Eigen::VectorXd>& v) {
+    Eigen::MatrixXd q(Eigen::Index(m.size), Eigen::Index(v.size()));
+    for (std::size_t k = 0; k < v.size(); ++k) q.col(Eigen::Index(k)) = v[k];
+    return q;
+  };
+  return {stack(even), stack(odd)};
+}
+
+double growth_per_s(std::complex<double> lam, double dt) { return std::log(std::abs(lam)) / dt; }
+
+}  // namespace
+
+TEST(StepMatrix, TwoTaylorStepsAreExactlyQuadraticInTheTimeStep) {
+  // A(Δt) = A₀ + Δt A₁ + Δt² A₂: step 1 adds Δt/2 times the rates at tⁿ, step 2 Δt times the
+  // rates of that half-step state, and the boundary prescriptions A₀ act on the result. A₀, A₁,
+  // A₂ from three time steps predict a fourth to round-off (any per-step operation not of this
+  // form, a filter or a rescaling, breaks it), and A₀ is a projection: prescribing twice is
+  // prescribing once. Cantilever layout, 41 × 5, κ = 1.8: its clamp and outward free edges.
+  const tsph::Scene scene = load("cantilever", {"particles.count=[41,5]"});
+  const double dt = tsph::step_matrix<2>(scene).dt;
+  std::vector<Eigen::MatrixXd> a;
+  const double steps[4] = {dt, dt / 2, dt / 3, dt / 4};
+  for (double h : steps) a.push_back(to_eigen(tsph::step_matrix<2>(scene, h)));
+  Eigen::Matrix3d v;
+  for (int k = 0; k < 3; ++k) v.row(k) << 1, steps[k], steps[k] * steps[k];
+  const Eigen::Matrix3d w = v.inverse();
+  Eigen::MatrixXd c[3];
+  for (int p = 0; p < 3; ++p) c[p] = w(p, 0) * a[0] + w(p, 1) * a[1] + w(p, 2) * a[2];
+  const Eigen::MatrixXd predicted = c[0] + steps[3] * c[1] + steps[3] * steps[3] * c[2];
+  const auto largest = [](const Eigen::MatrixXd& m) {
+    double r = 0;
+    for (Eigen::Index i = 0; i < m.size(); ++i) r = std::max(r, std::abs(m.data()[i]));
+    return r;
+  };
+  const Eigen::MatrixXd step_part = a[3] - c[0];
+  const double error = largest(a[3] - predicted), scale = largest(step_part);
+  const double idempotence = largest(c[0] * c[0] - c[0]);
+  std::cout << "[ measured ] A(Δt/4) from A(Δt), A(Δt/2), A(Δt/3): largest error " << error
+            << " against largest |A − A₀| " << scale << "; |A₀² − A₀| = " << idempotence << "\n";
+  EXPECT_GT(scale, 1e-3);
+  EXPECT_LT(error, 1e-11 * scale);
+  EXPECT_LT(idempotence, 1e-10);
+}
+
+TEST(StepMatrix, BreathingDiskGrowsOnlyBelowItsSmallCourantLimit) {
+  // The disk of stability.md's small-Courant table (rings 5, its outward rim, fixed particles,
+  // κ = 1.8): no mode grows at the scene's C = 0.8 (|λ| − 1 ≤ 1e-9; the rigid motions have
+  // |λ| = 1), and at C = 0.1, where the run is stopped by the guard, the top mode grows as
+  // e^{γt} with γ = 39.8 /s (0.314 s: e^{12.5}).
+  const auto at = [](double courant) {
+    return tsph::step_matrix<2>(load("spinning_disk", {"particles.rings=5",
+                                                       "time.courant=" + std::to_string(courant)}));
+  };
+  const StepMatrix stable = at(0.8), small = at(0.1);
+  const auto lam_stable = top_eigenvalue(to_eigen(stable));
+  const auto lam_small = top_eigenvalue(to_eigen(small));
+  std::cout << "[ measured ] disk rings 5, κ 1.8: C 0.8 |λ| − 1 = " << std::abs(lam_stable) - 1
+            << "; C 0.1 γ = " << growth_per_s(lam_small, small.dt) << " /s\n";
+  EXPECT_LE(std::abs(lam_stable), 1 + 1e-9);
+  EXPECT_GT(growth_per_s(lam_small, small.dt), 10.0);
+}
+
+TEST(StepMatrix, CantileverLongRunGrowsAtTheTopOddModesRate) {
+  // The case's long run (fixed particles, 81 × 9, κ = 1.8, C = 0.8) is stopped by the runaway
+  // guard at 35.2 s (Cantilever.LongRunGrowsAModeAtKappa18AndTheGuardStopsIt). The bending
+  // motion is odd under the mirror across the beam, so it excites only odd modes; the top odd
+  // eigenvalue predicts the growth, γ = 0.2369 /s (numpy), and the run's energy where the mode
+  // dominates (2 E(0) < E < 9 E(0)) grows as e^{2γt} with γ = 0.2368 /s. At 41 × 5 no odd mode
+  // grows, and the same run completes 60 s (step_matrix.md).
+  const tsph::Scene scene = load("cantilever", {});
+  const StepMatrix m = tsph::step_matrix<2>(scene);
+  const Eigen::MatrixXd a = to_eigen(m);
+  const auto [even, odd] = mirror_bases(m);
+  ASSERT_EQ(even.cols() + odd.cols(), Eigen::Index(m.size));
+  // A commutes with the mirror: it maps each class into itself.
+  const Eigen::MatrixXd cross = even.transpose() * a * odd;
+  double leak = 0;
+  for (Eigen::Index i = 0; i < cross.size(); ++i) leak = std::max(leak, std::abs(cross.data()[i]));
+  EXPECT_LT(leak, 1e-12);
+  const Eigen::MatrixXd a_odd = odd.transpose() * a * odd;
+  const double predicted = growth_per_s(top_eigenvalue(a_odd), m.dt);
+
+  tsph::RunOptions o;
+  o.out_dir = (fs::path(TSPH_BINARY_DIR) / "step_matrix_out" / "long").string();
+  fs::remove_all(o.out_dir);
+  const tsph::RunSummary r = tsph::run_scene(
+      load("cantilever", {"time.end_s=40.0", "output.probe_every=1000", "output.energy_every=100"}), o);
+  ASSERT_EQ(r.status, "failed") << "the mode did not grow to the guard's bound in 40 s";
+  const auto e = tsph::testing::read_csv(fs::path(o.out_dir) / "energy.csv");
+  const double e0 = e["total"].front();
+  double st = 0, sl = 0, stt = 0, stl = 0;
+  int k = 0;
+  for (std::size_t i = 0; i < e["t"].size(); ++i) {
+    const double ei = e["total"][i];
+    if (!(ei > 2 * e0 && ei < 9 * e0)) continue;
+    const double t = e["t"][i], l = std::log(ei - e0);
+    st += t, sl += l, stt += t * t, stl += t * l, ++k;
+  }
+  ASSERT_GT(k, 10);
+  const double measured = 0.5 * (k * stl - st * sl) / (k * stt - st * st);
+  std::cout << "[ measured ] cantilever 81 × 9: top odd mode γ = " << predicted
+            << " /s predicted, " << measured << " /s in the run (stopped at " << r.simulated_time_s
+            << " s)\n";
+  EXPECT_GT(predicted, 0.0);
+  EXPECT_NEAR(measured, predicted, 0.05 * predicted);
+}
