@@ -8,10 +8,12 @@
 #include <Eigen/Dense>
 #include <Kokkos_Core.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "csv_table.hpp"
@@ -308,4 +310,47 @@ TEST(Cantilever, ClampedCornerOfAnOutwardEdgeTakesTheEdgesNormal) {
             << " (axis pairs " << d_axis << ")\n";
   EXPECT_LT(std::abs(d), 0.05);
   EXPECT_NEAR(d, d_axis, 0.01);
+}
+
+TEST(Cantilever, ResultsDoNotDependOnScaleOrOrientation) {
+  // The case (moving particles, Jaumann, field advection, outward edges) at 41 × 5 for 0.5 s,
+  // against the same beam scaled by 1e-3 in length and time (tests/scenes/cantilever_micro.toml:
+  // a 2 mm beam for 0.5 ms) and turned upright (cantilever_upright.toml: x and y exchanged). No
+  // tolerance, frame or ordering in the engine may depend on the size of the units or on which
+  // axis a body lies along: the tip's series agree to round-off (measured: 5e-14 of the largest
+  // velocity, 1.4e-11 of the largest stress).
+  const auto base = run(tsph::load_scene(case_path(), {"particles.count=[41,5]", "time.end_s=0.5",
+                                                       "output.probe_every=10"}),
+                        "invariance_case");
+  const auto micro = run(tsph::load_scene(test_scene("cantilever_micro")), "invariance_micro");
+  const auto upright = run(tsph::load_scene(test_scene("cantilever_upright")), "invariance_upright");
+  ASSERT_EQ(base.status, "ok") << base.message;
+  ASSERT_EQ(micro.status, "ok") << micro.message;
+  ASSERT_EQ(upright.status, "ok") << upright.message;
+  const Table a = read_csv(out_dir("invariance_case") / "probes.csv");
+  const Table m = read_csv(out_dir("invariance_micro") / "probes.csv");
+  const Table u = read_csv(out_dir("invariance_upright") / "probes.csv");
+  ASSERT_EQ(a.rows, m.rows);
+  ASSERT_EQ(a.rows, u.rows);
+  ASSERT_GT(a.rows, 100u);
+  // (field, the upright beam's field, the micro beam's scale of it)
+  const std::vector<std::tuple<std::string, std::string, double>> fields = {
+      {"velocity_x", "velocity_y", 1.0},        {"velocity_y", "velocity_x", 1.0},
+      {"stress_xx", "stress_yy", 1.0},          {"stress_yy", "stress_xx", 1.0},
+      {"stress_xy", "stress_xy", 1.0},          {"displacement_x", "displacement_y", 1e-3},
+      {"displacement_y", "displacement_x", 1e-3}};
+  for (const auto& [f, g, scale] : fields) {
+    const auto& x = a["tip." + f];
+    double largest = 0, off_micro = 0, off_upright = 0;
+    for (std::size_t k = 0; k < a.rows; ++k) {
+      largest = std::max(largest, std::abs(x[k]));
+      off_micro = std::max(off_micro, std::abs(x[k] - m["tip." + f][k] / scale));
+      off_upright = std::max(off_upright, std::abs(x[k] - u["tip." + g][k]));
+    }
+    std::cout << "[ measured ] tip " << f << ": micro off by " << off_micro / largest
+              << ", upright by " << off_upright / largest << " of its largest value\n";
+    EXPECT_LT(off_micro, 1e-9 * largest) << f;
+    EXPECT_LT(off_upright, 1e-9 * largest) << f;
+  }
+  for (std::size_t k = 0; k < a.rows; ++k) EXPECT_NEAR(m["t"][k], 1e-3 * a["t"][k], 1e-15);
 }

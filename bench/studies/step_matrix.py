@@ -104,18 +104,33 @@ def mirror_classes(m):
     y0, y1 = x[:, 1].min(), x[:, 1].max()
     where = {(round(a, 9), round(b, 9)): i for i, (a, b) in enumerate(x)}
     mirror = np.array([where[(round(a, 9), round(y0 + y1 - b, 9))] for a, b in x])
-    S = np.zeros((n, n))
+    cols = {1: [], -1: []}  # (x ± S x)/√2 over mirror pairs; on the mirror line the unit vector
     for f, sign in enumerate((1, -1, 1, 1, -1)):
-        S[f * N + np.arange(N), f * N + mirror] = sign
-    if np.abs(m["a"] @ S - S @ m["a"]).max() > 1e-12:
-        sys.exit("step-matrix study: the layout is not mirror-symmetric")
-    w, V = np.linalg.eigh(S)
+        for i in range(N):
+            j = mirror[i]
+            if j < i:
+                continue
+            if j == i:
+                cols[sign].append([(f * N + i, 1.0)])
+                continue
+            r = 1 / math.sqrt(2)
+            cols[sign].append([(f * N + i, r), (f * N + j, r)])
+            cols[-sign].append([(f * N + i, r), (f * N + j, -r)])
+    basis = {}
+    for cls, vs in cols.items():
+        q = np.zeros((n, len(vs)))
+        for k, entries in enumerate(vs):
+            for row, val in entries:
+                q[row, k] = val
+        basis[cls] = q
+    if np.abs(basis[1].T @ m["a"] @ basis[-1]).max() > 1e-12:
+        sys.exit("step-matrix study: A does not keep the mirror classes apart")
     out = {}
     for cls in (1, -1):
-        Q = V[:, np.abs(w - cls) < 1e-6]
-        lam, vec = np.linalg.eig(Q.T @ m["a"] @ Q)
+        q = basis[cls]
+        lam, vec = np.linalg.eig(q.T @ m["a"] @ q)
         k = int(np.argmax(np.abs(lam)))
-        out[cls] = (complex(lam[k]), Q @ vec[:, k])
+        out[cls] = (complex(lam[k]), q @ vec[:, k])
     return out
 
 
@@ -161,6 +176,37 @@ def long_run(sets, tmp, label):
                 measured_growth_per_s=0.5 * slope, t=t, e=e)
 
 
+def short_run(sets, tmp, label):
+    """10 s (8 periods) of the case with fixed particles: E(10 s)/E(0) and the tip's period."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import cantilever  # the cantilever study's period fit
+    out = os.path.join(tmp, label)
+    cmd = [os.path.join(BUILD, "engine", "tsph-engine"), "run", CANTILEVER, "--out", out,
+           "--set", "effects=[]", "--set", "output.probe_every=20", "--set", "output.energy_every=400"]
+    for s in sets:
+        cmd += ["--set", s]
+    subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    e = cantilever.read(os.path.join(out, "energy.csv"))
+    p = cantilever.read(os.path.join(out, "probes.csv"))
+    return dict(energy_10s=e["total"][-1] / e["total"][0],
+                period_s=cantilever.fitted_period(p["t"], p["tip.displacement_y"]))
+
+
+# Treatments tried on the case's odd mode (81 × 9): each scene setting, its top odd eigenvalue
+# and what it does to 8 periods of the fixed-particle beam. The filters are [tip_filter] over the
+# whole beam (centre mid-beam, radius 100 spacings: α = 0.65–1 × strength).
+GLOBAL_FILTER = ["tip_filter.tip_m=[1.0,0.1]", "tip_filter.radius_spacings=100",
+                 "tip_filter.strength=0.01", 'tip_filter.fields="stress"']
+TREATMENTS = [("the case (κ = 1.8, C = 0.8)", []),
+              ("C = 0.5", ["time.courant=0.5"]),
+              ("κ = 1.4", ["kernel.support_ratio=1.4"]),
+              ('both triangulations of each square (virtual.cocircular = "both")',
+               ['virtual.cocircular="both"']),
+              ("stress filter, strength 0.01, every step", GLOBAL_FILTER),
+              ("filter of the stress's increment, strength 0.01", GLOBAL_FILTER +
+               ["tip_filter.stress_increment=true"])]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "stability"))
@@ -193,6 +239,12 @@ def main():
         mats = {"81x9": matrix(CANTILEVER, [], tmp), "41x5": matrix(CANTILEVER, strip, tmp)}
         classes = {k: mirror_classes(m) for k, m in mats.items()}
         runs = {"81x9": long_run([], tmp, "long81"), "41x5": long_run(strip, tmp, "long41")}
+        treated = []
+        for k, (label, sets) in enumerate(TREATMENTS):
+            m = mats["81x9"] if not sets else matrix(CANTILEVER, sets, tmp)
+            lam = classes["81x9"][-1][0] if not sets else mirror_classes(m)[-1][0]
+            treated.append(dict(label=label, sets=" ".join(sets), lam=lam, dt=m["dt"],
+                                **short_run(sets, tmp, f"short{k}")))
     gamma = {k: {c: math.log(abs(classes[k][c][0])) / mats[k]["dt"] for c in (1, -1)}
              for k in mats}
     predicted = {k: gamma[k][-1] for k in mats}  # the bending motion's class
@@ -275,8 +327,8 @@ def main():
         "map onto themselves), so A's modes are even or odd under it (S v_y = −v_y, S σ_xy = −σ_xy, "
         "the other fields kept). The bending motion the case starts from is odd, and a run from it "
         "excites only odd modes (up to round-off). Each class's top eigenvalue:", "",
-        "| layout (κ = 1.8, C = 0.8, fixed particles) | state size | top odd mode: |λ| − 1 per step, γ (1/s) "
-        "| top even mode: |λ| − 1, γ | long run (60 s) | measured γ (1/s) | odd mode: share of σ_xx in |x|² | its σ_xx across the beam (row means, bottom to top) |",
+        "| layout (κ = 1.8, C = 0.8, fixed particles) | state size | top odd mode: \\|λ\\| − 1 per step, γ (1/s) "
+        "| top even mode: \\|λ\\| − 1, γ | long run (60 s) | measured γ (1/s) | odd mode: share of σ_xx in \\|x\\|² | its σ_xx across the beam (row means, bottom to top) |",
         "|---|---|---|---|---|---|---|---|"]
     for key, m in mats.items():
         odd, even = classes[key][-1][0], classes[key][1][0]
@@ -298,22 +350,45 @@ def main():
         "velocity: σ_xx varying across the beam and slowly along it. In the continuum any σ_xx(y) "
         "with σ_yy = σ_xy = 0 is in equilibrium (divergence free), a stress no motion sees; the "
         "discrete operators hold such patterns only approximately, and the scheme lets them grow.", "",
+        "## Treatments tried on the odd mode (81 × 9)", "",
+        "Each scene setting's top odd eigenvalue, and 8 periods (10 s) of the fixed-particle beam "
+        "with it (`tsph-engine run cases/stability/cantilever.toml --set 'effects=[]' --set KEY=VALUE`). "
+        "The filters are `[tip_filter]` over the whole beam (`tip_m = [1.0, 0.1]`, "
+        "`radius_spacings = 100`: α from 0.65 to 1 × the strength).", "",
+        "| setting | --set | top odd mode: \\|λ\\| − 1, γ (1/s) | E(10 s)/E(0) | period (s) |",
+        "|---|---|---|---|---|"]
+    for t in treated:
+        lines.append(f"| {t['label']} | `{t['sets'] or '—'}` | {abs(t['lam']) - 1:.3e}, "
+                     f"{math.log(abs(t['lam'])) / t['dt']:.4f} | {t['energy_10s']:.4f} | "
+                     f"{t['period_s']:.5f} |")
+    lines += [
+        "",
+        "The stress filter every step removes the growth (top odd |λ| − 1 = "
+        f"{abs(treated[4]['lam']) - 1:.2e}) but smooths the bending stress too: "
+        f"E(10 s)/E(0) = {treated[4]['energy_10s']:.3f}. Filtering each step's increment keeps the "
+        f"motion ({treated[5]['energy_10s']:.4f}) and leaves the mode ({abs(treated[5]['lam']) - 1:.2e}). "
+        f"κ = 1.4 has no growing odd mode ({abs(treated[2]['lam']) - 1:.2e}) and keeps "
+        f"{treated[2]['energy_10s']:.3f} of the energy; C = 0.5 slows the growth to "
+        f"γ = {math.log(abs(treated[1]['lam'])) / treated[1]['dt']:.3f} /s; both triangulations slow it "
+        f"to {math.log(abs(treated[3]['lam'])) / treated[3]['dt']:.3f} /s, but the beam's energy then "
+        f"grows, E(10 s)/E(0) = {treated[3]['energy_10s']:.4f}. None keeps the motion and "
+        "removes the growth; the mode is left as measured.", "",
         "## κ × C on the cantilever layout (41 × 5, Δx = 0.05 m)", "",
         "| κ | C = " + " | C = ".join(str(c) for c in courants) + " | semi-discrete A₁: max Re μ (1/s), "
-        "modes with Re μ > 0, max |μ| (1/s) |",
+        "modes with Re μ > 0, max \\|μ\\| (1/s) |",
         "|---|" + "---|" * len(courants) + "---|"]
     for k in kappas:
         cells = []
         for c in courants:
             r = row("cantilever 41x5", k, c)
             cells.append(f"γ = {r['growth_per_s']:.3g} ({r['growing']})" if r["growing"] else
-                         f"none (|λ| ≤ 1 + {GROWING:g})")
+                         f"none (\\|λ\\| ≤ 1 + {GROWING:g})")
         s = semi[k]
         lines.append(f"| {k} | " + " | ".join(cells) +
                      f" | {s['max_re_mu']:.3g}, {s['unstable_mu']}, {s['max_abs_mu']:.3g} |")
     lines += [
         "",
-        "Each cell: γ of the top mode (1/s) and, in brackets, the number of modes with |λ| > 1.",
+        "Each cell: γ of the top mode (1/s) and, in brackets, the number of modes with \\|λ\\| > 1.",
         "", "## The breathing disk of the small-Courant table (rings 5)", "",
         "| κ | " + " | ".join(f"C = {c}" for c in (0.1, 0.2, 0.3, 0.5, 0.8)) + " |",
         "|---|---|---|---|---|---|"]
