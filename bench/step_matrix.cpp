@@ -37,8 +37,10 @@ int write(const tsph::StepMatrix& m, const std::string& path) {
     put(out, std::int64_t(m.dim));
     put(out, m.dt);
     put(out, m.stress_unit);
-    out.write(reinterpret_cast<const char*>(m.x.data()), std::streamsize(m.x.size() * sizeof(double)));
-    out.write(reinterpret_cast<const char*>(m.a.data()), std::streamsize(m.a.size() * sizeof(double)));
+    out.write(reinterpret_cast<const char*>(m.x.data()),
+              std::streamsize(m.x.size() * sizeof(double)));
+    out.write(reinterpret_cast<const char*>(m.a.data()),
+              std::streamsize(m.a.size() * sizeof(double)));
     if (!out) {
       std::cerr << "tsph_step_matrix: cannot write " << tmp << "\n";
       return 1;
@@ -74,8 +76,9 @@ int main(int argc, char** argv) {
   ov.push_back("effects=[]");
   try {
     const tsph::Scene scene = tsph::load_scene(argv[1], ov);
-    return write(scene.dim() == 1 ? tsph::step_matrix<1>(scene, dt) : tsph::step_matrix<2>(scene, dt),
-                 argv[2]);
+    return write(
+        scene.dim() == 1 ? tsph::step_matrix<1>(scene, dt) : tsph::step_matrix<2>(scene, dt),
+        argv[2]);
   } catch (const std::exception& e) {
     std::cerr << "tsph_step_matrix: " << e.what() << "\n";
     return 1;

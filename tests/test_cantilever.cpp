@@ -219,13 +219,14 @@ TEST(Cantilever, OwnVelocityAdvectionCrossesNearTheClampAndSaysSo) {
 TEST(Cantilever, LongRunGrowsAModeAtKappa18AndTheGuardStopsIt) {
   // Failure shown, and caught: fixed particles, 81 × 9, κ = 1.8, C = 0.8, 40 s (32 periods). The
   // energy falls slowly for 16 periods (−2.6 % at 21 s), then a mode grows and the runaway
-  // guard stops the run at 35.2 s, naming a particle mid-span (at (1.025, 0.075) initially). Not the clamp's corners and not the free end's (the same with either treated
-  // otherwise, docs/stability/cantilever.md); C = 0.5 delays it to 58.8 s. With κ = 1.4 the
-  // same 40 s complete, never above E(0), but lose 55.9 % of the energy.
-  const auto r = run(tsph::load_scene(case_path(), {"effects=[]", "time.end_s=40.0",
-                                                    "output.probe_every=1000",
-                                                    "output.energy_every=2000"}),
-                     "long_k18");
+  // guard stops the run at 35.2 s, naming a particle mid-span (at (1.025, 0.075) initially). Not
+  // the clamp's corners and not the free end's (the same with either treated otherwise,
+  // docs/stability/cantilever.md); C = 0.5 delays it to 58.8 s. With κ = 1.4 the same 40 s
+  // complete, never above E(0), but lose 55.9 % of the energy.
+  const auto r =
+      run(tsph::load_scene(case_path(), {"effects=[]", "time.end_s=40.0", "output.probe_every=1000",
+                                         "output.energy_every=2000"}),
+          "long_k18");
   std::cout << "[ measured ] κ 1.8, 40 s: " << r.status << " at t = " << r.simulated_time_s
             << " s: " << r.message.substr(0, 120) << "\n";
   EXPECT_EQ(r.status, "failed");
@@ -237,11 +238,10 @@ TEST(Cantilever, LongRunGrowsAModeAtKappa18AndTheGuardStopsIt) {
     if (before["t"][k] < 16 * T_TIMOSHENKO)
       worst_early = std::max(worst_early, before["total"][k] / before["total"].front());
   EXPECT_LE(worst_early, 1.0 + 1e-3);
-  const auto k14 = run(tsph::load_scene(case_path(), {"effects=[]", "time.end_s=40.0",
-                                                      "kernel.support_ratio=1.4",
-                                                      "output.probe_every=1000",
-                                                      "output.energy_every=2000"}),
-                       "long_k14");
+  const auto k14 = run(
+      tsph::load_scene(case_path(), {"effects=[]", "time.end_s=40.0", "kernel.support_ratio=1.4",
+                                     "output.probe_every=1000", "output.energy_every=2000"}),
+      "long_k14");
   ASSERT_EQ(k14.status, "ok") << k14.message;
   const Table e = read_csv(out_dir("long_k14") / "energy.csv");
   std::cout << "[ measured ] κ 1.4, 40 s: energy change " << relative_energy_change(e)
@@ -323,7 +323,8 @@ TEST(Cantilever, ResultsDoNotDependOnScaleOrOrientation) {
                                                        "output.probe_every=10"}),
                         "invariance_case");
   const auto micro = run(tsph::load_scene(test_scene("cantilever_micro")), "invariance_micro");
-  const auto upright = run(tsph::load_scene(test_scene("cantilever_upright")), "invariance_upright");
+  const auto upright =
+      run(tsph::load_scene(test_scene("cantilever_upright")), "invariance_upright");
   ASSERT_EQ(base.status, "ok") << base.message;
   ASSERT_EQ(micro.status, "ok") << micro.message;
   ASSERT_EQ(upright.status, "ok") << upright.message;
@@ -335,9 +336,9 @@ TEST(Cantilever, ResultsDoNotDependOnScaleOrOrientation) {
   ASSERT_GT(a.rows, 100u);
   // (field, the upright beam's field, the micro beam's scale of it)
   const std::vector<std::tuple<std::string, std::string, double>> fields = {
-      {"velocity_x", "velocity_y", 1.0},        {"velocity_y", "velocity_x", 1.0},
-      {"stress_xx", "stress_yy", 1.0},          {"stress_yy", "stress_xx", 1.0},
-      {"stress_xy", "stress_xy", 1.0},          {"displacement_x", "displacement_y", 1e-3},
+      {"velocity_x", "velocity_y", 1.0},         {"velocity_y", "velocity_x", 1.0},
+      {"stress_xx", "stress_yy", 1.0},           {"stress_yy", "stress_xx", 1.0},
+      {"stress_xy", "stress_xy", 1.0},           {"displacement_x", "displacement_y", 1e-3},
       {"displacement_y", "displacement_x", 1e-3}};
   for (const auto& [f, g, scale] : fields) {
     const auto& x = a["tip." + f];

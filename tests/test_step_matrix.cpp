@@ -100,7 +100,9 @@ std::pair<Eigen::MatrixXd, Eigen::MatrixXd> mirror_bases(const StepMatrix& m) {
   return {stack(even), stack(odd)};
 }
 
-double growth_per_s(std::complex<double> lam, double dt) { return std::log(std::abs(lam)) / dt; }
+double growth_per_s(std::complex<double> lam, double dt) {
+  return std::log(std::abs(lam)) / dt;
+}
 
 }  // namespace
 
@@ -142,8 +144,8 @@ TEST(StepMatrix, BreathingDiskGrowsOnlyBelowItsSmallCourantLimit) {
   // |λ| = 1), and at C = 0.1, where the run is stopped by the guard, the top mode grows as
   // e^{γt} with γ = 39.8 /s (0.314 s: e^{12.5}).
   const auto at = [](double courant) {
-    return tsph::step_matrix<2>(load("spinning_disk", {"particles.rings=5",
-                                                       "time.courant=" + std::to_string(courant)}));
+    return tsph::step_matrix<2>(
+        load("spinning_disk", {"particles.rings=5", "time.courant=" + std::to_string(courant)}));
   };
   const StepMatrix stable = at(0.8), small = at(0.1);
   const auto lam_stable = top_eigenvalue(to_eigen(stable));
@@ -178,7 +180,8 @@ TEST(StepMatrix, CantileverLongRunGrowsAtTheTopOddModesRate) {
   o.out_dir = (fs::path(TSPH_BINARY_DIR) / "step_matrix_out" / "long").string();
   fs::remove_all(o.out_dir);
   const tsph::RunSummary r = tsph::run_scene(
-      load("cantilever", {"time.end_s=40.0", "output.probe_every=1000", "output.energy_every=100"}), o);
+      load("cantilever", {"time.end_s=40.0", "output.probe_every=1000", "output.energy_every=100"}),
+      o);
   ASSERT_EQ(r.status, "failed") << "the mode did not grow to the guard's bound in 40 s";
   const auto e = tsph::testing::read_csv(fs::path(o.out_dir) / "energy.csv");
   const double e0 = e["total"].front();
@@ -192,9 +195,8 @@ TEST(StepMatrix, CantileverLongRunGrowsAtTheTopOddModesRate) {
   }
   ASSERT_GT(k, 10);
   const double measured = 0.5 * (k * stl - st * sl) / (k * stt - st * st);
-  std::cout << "[ measured ] cantilever 81 × 9: top odd mode γ = " << predicted
-            << " /s predicted, " << measured << " /s in the run (stopped at " << r.simulated_time_s
-            << " s)\n";
+  std::cout << "[ measured ] cantilever 81 × 9: top odd mode γ = " << predicted << " /s predicted, "
+            << measured << " /s in the run (stopped at " << r.simulated_time_s << " s)\n";
   EXPECT_GT(predicted, 0.0);
   EXPECT_NEAR(measured, predicted, 0.05 * predicted);
 }

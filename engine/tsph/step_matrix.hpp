@@ -58,8 +58,9 @@ inline Scene with_zero_prescriptions(Scene scene) {
 template <int Dim, class ExecSpace = Kokkos::DefaultExecutionSpace>
 StepMatrix step_matrix(const Scene& given, double dt = 0) {
   if (given.effects.moving_particles || given.effects.jaumann)
-    throw std::invalid_argument("step_matrix: the step is linear only without moving particles "
-                                "and the Jaumann rate (set effects = [])");
+    throw std::invalid_argument(
+        "step_matrix: the step is linear only without moving particles "
+        "and the Jaumann rate (set effects = [])");
   const Scene scene = with_zero_prescriptions(given);
   const InitialState init = build_initial_state(scene);
   if (!(dt > 0)) dt = scene_dt(scene, init.min_spacing);
