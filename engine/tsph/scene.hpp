@@ -131,7 +131,10 @@
 //   cocircular = "alternate" | "both"         ["alternate"] four cocircular particles (a square
 //                                             of a lattice): one diagonal, alternating square
 //                                             by square, or both triangulations at half weight
-//                                             (no period-two structure; twice the cells there)
+//                                             (no period-two structure; twice the cells there;
+//                                             the cantilever's fixed-particle beam gains 7 % of
+//                                             its energy in 8 periods with it, with no work done:
+//                                             docs/stability/step_matrix.md)
 //
 //   [[crack]]                                 straight cracks (2D; method.md §5.7), axis-aligned
 //   mouth_m = [x, y]                          the end on the body's outline (within tol_m)
