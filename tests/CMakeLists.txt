@@ -208,25 +208,21 @@ set_tests_properties(unit_tensile unit_disk PROPERTIES ENVIRONMENT "OMP_PROC_BIN
 # END tensile
 
 # BEGIN cantilever (owner: stability suite)
+# End-to-end suites run once, on 1 thread (as unit_stability), with Eigen and the source and
+# build directories: tests/test_NAME.cpp as unit_NAME.
+function(tsph_single_run_test name)
+  add_executable(unit_${name} test_main.cpp test_${name}.cpp)
+  target_include_directories(unit_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(unit_${name} PRIVATE tsph::engine GTest::gtest Eigen3::Eigen)
+  target_compile_definitions(unit_${name} PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                  TSPH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+  add_test(NAME unit_${name} COMMAND unit_${name} --kokkos-threads=1)
+  set_tests_properties(unit_${name} PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
+endfunction()
 # The cantilever (cases/stability/cantilever.toml, docs/stability/cantilever.md): end-to-end runs
-# of 205 to 2737 particles, against a Timoshenko beam; one run, on 1 thread (as unit_stability).
-add_executable(unit_cantilever test_main.cpp test_cantilever.cpp)
-target_include_directories(unit_cantilever PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(unit_cantilever PRIVATE tsph::engine GTest::gtest Eigen3::Eigen)
-target_compile_definitions(unit_cantilever PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                                                   TSPH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
-add_test(NAME unit_cantilever COMMAND unit_cantilever --kokkos-threads=1)
-set_tests_properties(unit_cantilever PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
-# END cantilever
-
-# BEGIN step_matrix (owner: stability suite)
+# of 205 to 2737 particles, against a Timoshenko beam.
+tsph_single_run_test(cantilever)
 # Linear stability by eigenvalues (engine/tsph/step_matrix.hpp, docs/stability/step_matrix.md):
-# dense step matrices of up to 3645 states and their eigenvalues (Eigen), one long run; 1 thread.
-add_executable(unit_step_matrix test_main.cpp test_step_matrix.cpp)
-target_include_directories(unit_step_matrix PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(unit_step_matrix PRIVATE tsph::engine GTest::gtest Eigen3::Eigen)
-target_compile_definitions(unit_step_matrix PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                                                    TSPH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
-add_test(NAME unit_step_matrix COMMAND unit_step_matrix --kokkos-threads=1)
-set_tests_properties(unit_step_matrix PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
-# END step_matrix
+# dense step matrices of up to 3645 states and their eigenvalues, one long run.
+tsph_single_run_test(step_matrix)
+# END cantilever
