@@ -16,7 +16,9 @@ imaginary (Re μ = 0) for an energy-conserving space discretisation.
    rings 5, its outward rim), κ = 1.4 and 1.8 × C, beside that table's verdicts.
 3. The cantilever case itself (81 × 9, κ = 1.8, C = 0.8, fixed particles): the top mode, and its
    predicted growth against the long run's (the engine to the runaway guard, 60 s, the energy's
-   growth rate where the mode dominates); the same at 41 × 5.
+   growth rate where the mode dominates); the same at 41 × 5;
+4. treatments tried on that mode (C, κ, both triangulations, stress filters over the beam):
+   each one's top odd eigenvalue and 8 periods of the fixed-particle beam with it.
 
 Writes DIR (default docs/stability/): step_matrix.csv, step_matrix.md, step_matrix.png.
 """
