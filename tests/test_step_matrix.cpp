@@ -10,10 +10,10 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
-#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -113,10 +113,11 @@ TEST(StepMatrix, TwoTaylorStepsAreExactlyQuadraticInTheTimeStep) {
   // form, a filter or a rescaling, breaks it), and A₀ is a projection: prescribing twice is
   // prescribing once. Cantilever layout, 41 × 5, κ = 1.8: its clamp and outward free edges.
   const tsph::Scene scene = load("cantilever", {"particles.count=[41,5]"});
-  const double dt = tsph::step_matrix<2>(scene).dt;
-  std::vector<Eigen::MatrixXd> a;
+  const StepMatrix own = tsph::step_matrix<2>(scene);  // at the scene's Δt
+  const double dt = own.dt;
   const double steps[4] = {dt, dt / 2, dt / 3, dt / 4};
-  for (double h : steps) a.push_back(to_eigen(tsph::step_matrix<2>(scene, h)));
+  std::vector<Eigen::MatrixXd> a = {to_eigen(own)};
+  for (int k = 1; k < 4; ++k) a.push_back(to_eigen(tsph::step_matrix<2>(scene, steps[k])));
   Eigen::Matrix3d v;
   for (int k = 0; k < 3; ++k) v.row(k) << 1, steps[k], steps[k] * steps[k];
   const Eigen::Matrix3d w = v.inverse();

@@ -24,7 +24,6 @@ Writes DIR (default docs/stability/): step_matrix.csv, step_matrix.md, step_matr
 """
 import argparse
 import csv
-import json
 import math
 import os
 import subprocess
@@ -37,6 +36,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+import cantilever  # noqa: E402  (bench/studies/cantilever.py: its engine runs and period fit)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BUILD = os.environ.get("TSPH_BUILD", os.path.join(ROOT, "build", "openmp"))
@@ -157,41 +158,24 @@ def mode_shape(m, v):
 
 
 def long_run(sets, tmp, label):
-    out = os.path.join(tmp, label)
-    cmd = [os.path.join(BUILD, "engine", "tsph-engine"), "run", CANTILEVER, "--out", out,
-           "--set", "effects=[]", "--set", "time.end_s=60.0", "--set", "output.probe_every=1000",
-           "--set", "output.energy_every=100"]
-    for s in sets:
-        cmd += ["--set", s]
-    subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
-    with open(os.path.join(out, "summary.json")) as f:
-        summary = json.load(f)
-    with open(os.path.join(out, "energy.csv")) as f:
-        rows = list(csv.DictReader(f))
-    t = np.array([float(r["t"]) for r in rows])
-    e = np.array([float(r["total"]) for r in rows])
-    # Where the mode dominates: E − E(0) from E(0) to 8 E(0) (the physical energy stays below
-    # E(0) with no work done); its energy grows as e^{2γt}.
+    """The case with fixed particles for 60 s (cantilever.run), and the growth rate of its
+    energy where the mode dominates: E − E(0) from E(0) to 8 E(0) (the physical energy stays
+    below E(0) with no work done) grows as e^{2γt}."""
+    row, energy, _ = cantilever.run(label, CANTILEVER, ["effects=[]", "time.end_s=60.0",
+                                                        "output.probe_every=1000",
+                                                        "output.energy_every=100"] + sets, tmp)
+    t, e = energy["t"], energy["total"]
     sel = (e > 2 * e[0]) & (e < 9 * e[0])
     slope = np.polyfit(t[sel], np.log(e[sel] - e[0]), 1)[0] if sel.sum() > 3 else math.nan
-    return dict(status=summary["status"], stopped_s=summary["simulated_time_s"],
+    return dict(status=row["status"], stopped_s=row["simulated_s"],
                 measured_growth_per_s=0.5 * slope, t=t, e=e)
 
 
 def short_run(sets, tmp, label):
     """10 s (8 periods) of the case with fixed particles: E(10 s)/E(0) and the tip's period."""
-    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    import cantilever  # the cantilever study's period fit
-    out = os.path.join(tmp, label)
-    cmd = [os.path.join(BUILD, "engine", "tsph-engine"), "run", CANTILEVER, "--out", out,
-           "--set", "effects=[]", "--set", "output.probe_every=20", "--set", "output.energy_every=400"]
-    for s in sets:
-        cmd += ["--set", s]
-    subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
-    e = cantilever.read(os.path.join(out, "energy.csv"))
-    p = cantilever.read(os.path.join(out, "probes.csv"))
-    return dict(energy_10s=e["total"][-1] / e["total"][0],
-                period_s=cantilever.fitted_period(p["t"], p["tip.displacement_y"]))
+    row, _, _ = cantilever.run(label, CANTILEVER, ["effects=[]", "output.probe_every=20",
+                                                   "output.energy_every=400"] + sets, tmp)
+    return dict(energy_10s=row["energy_change"] + 1, period_s=row["period_s"])
 
 
 # Treatments tried on the case's odd mode (81 × 9): each scene setting, its top odd eigenvalue
@@ -257,8 +241,7 @@ def main():
                          growth_per_s_even=gamma[key][1], growth_per_s=gamma[key][-1],
                          measured_growth_per_s=runs[key]["measured_growth_per_s"],
                          stopped_s=runs[key]["stopped_s"], status=runs[key]["status"]))
-    keys = sorted({k for r in rows for k in r}, key=lambda k: list(rows[0]).index(k)
-                  if k in rows[0] else 99)
+    keys = list(dict.fromkeys(k for r in rows for k in r))  # every row's keys, first seen first
     with open(os.path.join(a.out, "step_matrix.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys)
         w.writeheader()
