@@ -116,12 +116,13 @@ add_executable(unit_tip_mode test_main.cpp test_tip_mode.cpp)
 target_link_libraries(unit_tip_mode PRIVATE tsph::engine GTest::gtest)
 target_compile_definitions(unit_tip_mode PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME unit_tip_mode COMMAND unit_tip_mode --kokkos-threads=2
-         --gtest_filter=-TipMode.TargetMetAtAnEighthOfTheSpacing)
+         --gtest_filter=-TipMode.TargetMetAtAnEighthOfTheSpacing:TipMode.HighOrderFilterMeetsTheTargetAtAQuarterOfTheSpacing)
 set_tests_properties(unit_tip_mode PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
-# Issue 6's crack-tip target at 0.00625 m: two 514k-particle runs to 10 t_c, about 10 min on
-# 2 cores (label "long": `./tsph test -LE long` leaves it out).
+# Issue 6's crack-tip target under refinement: the order-2 filter at 0.00625 m (two 514k-particle
+# runs to 10 t_c) and the order-16 filter at 0.0125 m, about 7 min on 2 cores (label "long":
+# `./tsph test -LE long` leaves it out).
 add_test(NAME unit_tip_mode_fine COMMAND unit_tip_mode --kokkos-threads=2
-         --gtest_filter=TipMode.TargetMetAtAnEighthOfTheSpacing)
+         --gtest_filter=TipMode.TargetMetAtAnEighthOfTheSpacing:TipMode.HighOrderFilterMeetsTheTargetAtAQuarterOfTheSpacing)
 set_tests_properties(unit_tip_mode_fine PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false"
                      LABELS long TIMEOUT 2400)
 # END tip

@@ -201,3 +201,41 @@ TEST(StepMatrix, CantileverLongRunGrowsAtTheTopOddModesRate) {
   EXPECT_GT(predicted, 0.0);
   EXPECT_NEAR(measured, predicted, 0.05 * predicted);
 }
+
+namespace {
+
+/// The Mode-I half model at 0.25 m (41 × 9: the tip on the lattice) with `sets`.
+tsph::Scene coarse_crack(std::vector<std::string> sets) {
+  sets.push_back("particles.count=[41, 9]");
+  return load("crack_half_10tc", sets);
+}
+
+}  // namespace
+
+// The tip filter of order 16 (tip_filter.order; docs/stability/tip_mode.md, "Filters of higher
+// order") reaches D^8: on a lattice −D's spectrum lies in [0, 1] (so 1 − α(−D)^8 cannot amplify),
+// but at the edges the FPM values extrapolate and −D has modes beyond 1. Measured (numpy, the
+// same matrices): the untreated half model's top |λ| − 1 is 1.803e-5 per step; the case's
+// treatment (tip faces, both fields, the stress by its change, R = 8Δx) 1.791e-5: nothing new
+// grows. The same filter on the stress itself: 7.44e-3 per step, an edge mode amplified by
+// the filter every step; the parser refuses it (unit_tip_mode
+// TipMode.HighOrderFilterFiltersTheStressOnlyByItsChange), so it is built here past the parser.
+TEST(StepMatrix, HighOrderTipFilterAddsNoGrowingModeOnTheIncrement) {
+  const std::vector<std::string> treatment = {
+      "tip_faces.ahead=[1.0, 0.0]", "tip_filter.radius_spacings=8", "tip_filter.fields=\"both\"",
+      "tip_filter.stress_increment=true", "tip_filter.order=16"};
+  const double untreated =
+      std::abs(top_eigenvalue(to_eigen(tsph::step_matrix<2>(coarse_crack({}))))) - 1;
+  const double treated =
+      std::abs(top_eigenvalue(to_eigen(tsph::step_matrix<2>(coarse_crack(treatment))))) - 1;
+  tsph::Scene on_stress = coarse_crack(treatment);
+  on_stress.tip_filter.stress_increment = false;
+  on_stress.tip_faces.enabled = false;
+  const double amplified = std::abs(top_eigenvalue(to_eigen(tsph::step_matrix<2>(on_stress)))) - 1;
+  std::printf(
+      "half model 41 x 9, top |lambda| - 1 per step: untreated %.4g, order-16 filter on "
+      "the stress's change %.4g, on the stress itself %.4g\n",
+      untreated, treated, amplified);
+  EXPECT_LT(treated, untreated + 1e-6) << "the treatment adds a growing mode";
+  EXPECT_GT(amplified, 100 * untreated) << "the filter on the stress itself no longer amplifies";
+}

@@ -400,17 +400,61 @@ TEST(TipMode, TipFacesKeysAreChecked) {
   }
 }
 
-TEST(TipMode, DISABLED_TargetFivePercentAtTheScenesSpacing) {
-  // Issue 6's target at the scene's 0.05 m, left failing on purpose: the mode 0.0966 with the
-  // velocity filter, 0.0560 with [tip_faces] (K moved 2.33 %), 0.0545 with both (K 1.32 %), 0.0409
-  // with the stress-increment filter as well (K 3.25 %: this test's run); docs/stability/
-  // tip_mode.md. The filter behind the tip meets the numbers at this spacing only by flattering
-  // the fit's normalisation and does not converge (BehindTheTipFilterFlattersTheFitAnd-
-  // DoesNotConverge). Met at 0.00625 m: TargetMetAtAnEighthOfTheSpacing.
-  const CrackRun base = run_crack({}), inc = run_crack(FACES_INCREMENT);
-  EXPECT_LT(inc.at(inc.alt_stress, 10), 0.05);
-  EXPECT_LT(inc.at(inc.alt_stress_kj, 10), 0.05);
-  EXPECT_LT(max_change(inc, base, &CrackRun::k), 0.01);
+// The order-2 filter above at the scene's 0.05 m: the mode 0.0409 (met) but K moved 3.25 %. The
+// 1-2-1 filter changes a smooth field by O(Δx²) and the singular profile near the tip is far
+// from flat; the filter of order 16 (tip_filter.order: f − α(−D)^8 f) still removes the
+// period-2Δx component exactly and changes a smooth field by O(Δx^16), so a wider one (R = 8Δx)
+// can hold the mode down while moving K less.
+std::vector<std::string> high_order(const std::string& count = "") {
+  std::vector<std::string> sets = {"tip_faces.ahead=[1.0, 0.0]", "tip_filter.radius_spacings=8",
+                                   "tip_filter.fields=\"both\"", "tip_filter.stress_increment=true",
+                                   "tip_filter.order=16"};
+  if (!count.empty()) sets.push_back(count);
+  return sets;
+}
+
+void expect_target_met(const std::string& label, const CrackRun& base, const CrackRun& run) {
+  const double dk = max_change(run, base, &CrackRun::k), dkj = max_change(run, base, &CrackRun::k_j);
+  std::printf("%s: alt stress at 3 / 10 t_c %.4f / %.4f, over K_J %.4f / %.4f (untreated %.4f / "
+              "%.4f at 10 t_c); K change %.2f %%, K_J change %.2f %%; Freund error K %.3f %%, "
+              "K_J %.3f %% (untreated %.3f %%, %.3f %%)\n",
+              label.c_str(), run.at(run.alt_stress, 3), run.at(run.alt_stress, 10),
+              run.at(run.alt_stress_kj, 3), run.at(run.alt_stress_kj, 10),
+              base.at(base.alt_stress, 10), base.at(base.alt_stress_kj, 10), 100 * dk, 100 * dkj,
+              freund_error(run, &CrackRun::k), freund_error(run, &CrackRun::k_j),
+              freund_error(base, &CrackRun::k), freund_error(base, &CrackRun::k_j));
+  EXPECT_GT(base.at(base.alt_stress_kj, 10), 0.08) << label << ": the untreated mode is not measured";
+  EXPECT_LT(run.at(run.alt_stress, 10), 0.05) << label;
+  EXPECT_LT(run.at(run.alt_stress_kj, 10), 0.05) << label;
+  EXPECT_LT(dk, 0.01) << label;
+  EXPECT_LT(dkj, 0.01) << label;
+}
+
+// Issue 6's target at the scene's spacing. Measured: alternating σ_yy 0.0151 / 0.0302 at 3 / 10
+// t_c, over K_J 0.0350 at 10 t_c (untreated 0.1181, 0.1084); K change 0.45 %, K_J 0.23 %. The
+// filter's radius (0.4 m) reaches into the stress fit's window (from 0.2 m): K/K_untreated runs
+// from +0.39 % to −0.45 % over [1.5, 3] t_c, a rise from the tip's treatment and a fall from
+// the window's own filtering (docs/stability/tip_mode.md, "Filters of higher order").
+TEST(TipMode, HighOrderFilterMeetsTheTargetAtTheScenesSpacing) {
+  const CrackRun base = run_crack({}), run = run_crack(high_order());
+  expect_target_met("0.05 m, tip faces + order-16 stress-increment filter R = 8 dx", base, run);
+  const CrackRun second = run_crack(FACES_INCREMENT);  // order 2, R = 3Δx
+  EXPECT_LT(max_change(run, base, &CrackRun::k), 0.25 * max_change(second, base, &CrackRun::k))
+      << "the order-16 filter moves K as much as the 1-2-1 filter";
+}
+
+// Under refinement (the radius in spacings; the fit window in metres, so the filter stays out of
+// it from 0.025 m on). Measured at 0.025 m: 0.0335 and 0.0388 at 10 t_c, K change 0.91 %.
+TEST(TipMode, HighOrderFilterMeetsTheTargetAtHalfTheSpacing) {
+  const std::string count = "particles.count=[401, 81]";
+  expect_target_met("0.025 m, order 16, R = 8 dx", run_crack({count}), run_crack(high_order(count)));
+}
+
+// At a quarter of the spacing (label "long", with unit_tip_mode_fine). Measured at 0.0125 m:
+// 0.0317 and 0.0391, K change 0.41 %.
+TEST(TipMode, HighOrderFilterMeetsTheTargetAtAQuarterOfTheSpacing) {
+  const std::string count = "particles.count=[801, 161]";
+  expect_target_met("0.0125 m, order 16, R = 8 dx", run_crack({count}), run_crack(high_order(count)));
 }
 
 void expect_same_bits_on_every_backend(const std::vector<std::string>& sets) {
@@ -456,6 +500,34 @@ TEST(TipMode, StressIncrementFilterIsTheSameBitsOnEveryBackend) {
        "tip_filter.stress_increment=true"});
 }
 
+TEST(TipMode, HighOrderFilterIsTheSameBitsOnEveryBackend) { expect_same_bits_on_every_backend(high_order()); }
+
+TEST(TipMode, HighOrderFilterFiltersTheStressOnlyByItsChange) {
+  // On the stress itself the order-16 filter amplifies an edge mode (unit_step_matrix
+  // StepMatrix.HighOrderTipFilterAddsNoGrowingModeOnTheIncrement): refused.
+  EXPECT_EQ(tsph::load_scene(scene_path("crack_half_10tc"), high_order()).tip_filter.order, 16);
+  try {
+    tsph::load_scene(scene_path("crack_half_10tc"),
+                     {"tip_filter.fields=\"both\"", "tip_filter.order=4"});
+    ADD_FAILURE() << "order 4 on the stress itself was accepted";
+  } catch (const tsph::SceneError& e) {
+    EXPECT_EQ(e.key, "tip_filter.order") << e.what();
+  }
+}
+
+TEST(TipMode, HighOrderFilterNeedsFixedParticles) {
+  const auto scene = tsph::load_scene(scene_path("crack_half_10tc"), high_order());
+  EXPECT_EQ(scene.tip_filter.order, 16);
+  const auto init = tsph::build_initial_state(scene);
+  const double dt = tsph::scene_dt(scene, init.min_spacing);
+  try {
+    tsph::Solver<2, double, tsph::EffectSet<true, false>, Exec> moving(scene, init, dt);
+    ADD_FAILURE() << "order 16 with moving particles was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("tip_filter.order = 16"), std::string::npos) << e.what();
+  }
+}
+
 TEST(TipMode, SceneKeysAreChecked) {
   const std::string path = scene_path("crack_half_10tc");
   const auto s = tsph::load_scene(path, {"tip_filter.every=2"});
@@ -471,6 +543,10 @@ TEST(TipMode, SceneKeysAreChecked) {
            {"tip_filter.radius_spacings=0", "tip_filter.radius_spacings"},
            {"tip_filter.every=0", "tip_filter.every"},
            {"tip_filter.strength=1.5", "tip_filter.strength"},
+           {"tip_filter.order=3", "tip_filter.order"},
+           {"tip_filter.order=0", "tip_filter.order"},
+           {"tip_filter.order=18", "tip_filter.order"},
+           {"tip_filter.order=2.5", "tip_filter.order"},
            {"tip_filter.fields=\"pressure\"", "tip_filter.fields"},
            {"tip_filter.colour=1", "tip_filter.colour"}}) {
     try {

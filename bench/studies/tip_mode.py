@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Crack-tip mode study (method.md §9, issue 6): `bench/studies/tip_mode.py` (env TSPH_BUILD,
-output docs/stability/tip_mode.{csv,png}, tip_mode_refinement.csv, tip_mode_scan.csv; nine
-10 t_c runs, eighteen in the filter scan and eighteen under refinement, about 20 min on 2
-cores, 15 of them the three runs at 0.00625 m).
+output docs/stability/tip_mode.{csv,png}, tip_mode_refinement.csv, tip_mode_scan.csv,
+tip_mode_order_scan.csv; ten 10 t_c runs, eighteen in the filter scan, twenty-five in the order scan
+and twenty-two under refinement, about 30 min on 2 cores, 22 of them the four runs at 0.00625 m).
 
 Runs the Mode-I half model to 10 t_c (cases/stability/crack_half_10tc.toml) untreated and with
 the tip treatments named in RUNS (filters, [tip_faces]), and from their own output:
@@ -14,6 +14,8 @@ the tip treatments named in RUNS (filters, [tip_faces]), and from their own outp
   where the mode lives → tip_mode.png (right);
 - [tip_faces] + the velocity filter over its radius and strength (SCAN_RADII, SCAN_STRENGTHS)
   → tip_mode_scan.csv and a printed table;
+- [tip_faces] + the stress-increment filter over its order and radius (SCAN_ORDERS,
+  SCAN_ORDER_RADII) → tip_mode_order_scan.csv and a printed table;
 - the mode under refinement (REFINE: 0.05, 0.025, 0.0125, 0.00625 m; untreated, filtered, tip
   faces, tip faces + stress-increment filter, the filter behind the tip; FINEST_RUNS at
   0.00625 m) → tip_mode_refinement.csv and a second printed table.
@@ -43,6 +45,9 @@ TIP, DX = (5.0, 0.0), 0.05
 # [tip_faces] with the filter on both fields, the stress by its change over each step.
 FACES_INCREMENT = ["tip_faces.ahead=[1.0, 0.0]", "tip_filter.radius_spacings=3",
                    'tip_filter.fields="both"', "tip_filter.stress_increment=true"]
+# The same filter of order 16 (tip_filter.order: f − α(−D)^8 f) over R = 8Δx.
+HIGH_ORDER = ["tip_faces.ahead=[1.0, 0.0]", "tip_filter.radius_spacings=8",
+              'tip_filter.fields="both"', "tip_filter.stress_increment=true", "tip_filter.order=16"]
 # The filter on both fields (the stress itself) behind the tip only (side = "behind").
 BEHIND = ["tip_filter.radius_spacings=3", 'tip_filter.fields="both"', 'tip_filter.side="behind"']
 RUNS = {
@@ -54,6 +59,7 @@ RUNS = {
     "tip faces": ["tip_faces.ahead=[1.0, 0.0]"],
     "tip faces + velocity filter R=3Δx": ["tip_faces.ahead=[1.0, 0.0]", "tip_filter.radius_spacings=3"],
     "tip faces + velocity and stress-increment filter R=3Δx": FACES_INCREMENT,
+    "tip faces + the same filter of order 16, R=8Δx": HIGH_ORDER,
     "velocity+stress filter behind the tip R=3Δx": BEHIND,
 }
 # Refinement: the scene at 0.05, 0.025, 0.0125 and 0.00625 m (FINEST: three runs), untreated, with the R = 3Δx velocity filter
@@ -64,11 +70,13 @@ REFINE = {0.05: "[201, 41]", 0.025: "[401, 81]", 0.0125: "[801, 161]", 0.00625: 
 REFINE_RUNS = {"untreated": [], "velocity filter R=3Δx": ["tip_filter.radius_spacings=3"],
                "tip faces": ["tip_faces.ahead=[1.0, 0.0]"],
                "tip faces + velocity and stress-increment filter R=3Δx": FACES_INCREMENT,
+               "tip faces + the same filter of order 16, R=8Δx": HIGH_ORDER,
                "velocity+stress filter behind the tip R=3Δx, strength 0.75":
                    BEHIND + ["tip_filter.strength=0.75"]}
 # At 0.00625 m (514k particles, about 5 min a run) only these (the untreated run first).
 FINEST, FINEST_RUNS = 0.00625, ("untreated", "tip faces",
-                                "tip faces + velocity and stress-increment filter R=3Δx")
+                                "tip faces + velocity and stress-increment filter R=3Δx",
+                                "tip faces + the same filter of order 16, R=8Δx")
 
 
 def read_vtp(path):
@@ -201,8 +209,61 @@ def scan(tmp, base):
               f"{r['error_K_percent']:.3f} % / {r['error_K_J_percent']:.3f} % |")
 
 
+# Order scan: [tip_faces] + the stress-increment filter on both fields over its order and
+# radius (spacings) at 0.05 m → tip_mode_order_scan.csv; K/K_untreated − 1 on [1.5, 3] t_c
+# signed, its least and largest, so a small max |ΔK| from opposite shifts cancelling shows.
+SCAN_ORDERS = (2, 4, 8, 12, 16)
+SCAN_ORDER_RADII = (3, 4, 6, 8, 10)
+
+
+def order_scan(tmp, base):
+    rows = []
+    w = (base["t_over_tc"] >= 1.5) & (base["t_over_tc"] <= 3.0)
+    for order in SCAN_ORDERS:
+        for radius in SCAN_ORDER_RADII:
+            out = os.path.join(tmp, f"order_{order}_{radius}")
+            s, summary = run_engine(out, ["output.snapshot_every=0", "tip_faces.ahead=[1.0, 0.0]",
+                                          f"tip_filter.radius_spacings={radius}",
+                                          'tip_filter.fields="both"',
+                                          "tip_filter.stress_increment=true",
+                                          f"tip_filter.order={order}"])
+            change = 100 * (s["K_normalised"][w] / base["K_normalised"][w] - 1)
+            rows.append(dict(order=order, radius_spacings=radius,
+                             alt_stress_10tc=at(s, "tip_alt_stress", 10),
+                             alt_stress_kj_10tc=at(s, "tip_alt_stress_kj", 10),
+                             max_change_K_percent=max_change(s, base),
+                             K_change_least_percent=float(change.min()),
+                             K_change_largest_percent=float(change.max()),
+                             max_change_K_J_percent=max_change(s, base, "K_J_normalised"),
+                             met=bool(at(s, "tip_alt_stress", 10) < 0.05
+                                      and at(s, "tip_alt_stress_kj", 10) < 0.05
+                                      and max_change(s, base) < 1.0),
+                             wall_s=summary["wall_s"]))
+    with open(os.path.join(OUT, "tip_mode_order_scan.csv"), "w", newline="") as f:
+        wr = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+        wr.writeheader()
+        wr.writerows(rows)
+    print("\n| order | R (Δx) | alt σ_yy 10 t_c, over K_J | K/K_untreated − 1 on [1.5, 3] t_c "
+          "(least … largest) | max ΔK, ΔK_J | target met |")
+    print("|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['order']} | {r['radius_spacings']:g} | {r['alt_stress_10tc']:.4f}, "
+              f"{r['alt_stress_kj_10tc']:.4f} | {r['K_change_least_percent']:+.2f} … "
+              f"{r['K_change_largest_percent']:+.2f} % | {r['max_change_K_percent']:.2f} %, "
+              f"{r['max_change_K_J_percent']:.2f} % | {'yes' if r['met'] else 'no'} |")
+
+
 def main():
+    import argparse
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", choices=("order-scan",),
+                    help="rerun one table only (with the untreated run it needs)")
+    args = ap.parse_args()
     tmp = tempfile.mkdtemp(prefix="tsph-tip-")
+    if args.only == "order-scan":
+        base, _ = run_engine(os.path.join(tmp, "base"), ["output.snapshot_every=0"])
+        order_scan(tmp, base)
+        return 0
     series, rows, maps = {}, [], {}
     for name, sets in RUNS.items():
         out = os.path.join(tmp, str(len(series)))
@@ -260,6 +321,7 @@ def main():
     fig.savefig(os.path.join(OUT, "tip_mode.png"), dpi=110)
     print("wrote", os.path.join(OUT, "tip_mode.csv"), os.path.join(OUT, "tip_mode.png"))
     scan(tmp, base)
+    order_scan(tmp, base)
     refinement(tmp)
 
 

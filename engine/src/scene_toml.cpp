@@ -866,7 +866,7 @@ TipFilterOptions parse_tip_filter(const TableReader& root, int dim,
   TipFilterOptions o;
   if (!root.has("tip_filter")) return o;
   const TableReader r(root.context(), root.subtable("tip_filter"), "tip_filter",
-                      {"tip_m", "radius_spacings", "every", "strength", "fields",
+                      {"tip_m", "radius_spacings", "every", "strength", "order", "fields",
                        "stress_increment", "side", "ahead"});
   if (dim != 2) r.fail("radius_spacings", "the tip filter needs a 2D (rectangle) scene");
   o.enabled = true;
@@ -890,6 +890,10 @@ TipFilterOptions parse_tip_filter(const TableReader& root, int dim,
   o.strength = r.number("strength", 1.0);
   if (!(o.strength > 0 && o.strength <= 1))
     r.fail("strength", "must be in (0, 1], got " + fmt(o.strength));
+  const std::int64_t order = r.integer("order", 2);
+  if (order < 2 || order > 16 || order % 2)
+    r.fail("order", "must be an even number from 2 to 16, got " + std::to_string(order));
+  o.order = int(order);
   const std::string fields = r.string("fields", "velocity");
   if (fields == "velocity" || fields == "stress" || fields == "both") {
     o.velocity = fields != "stress";
@@ -903,6 +907,10 @@ TipFilterOptions parse_tip_filter(const TableReader& root, int dim,
   if (o.stress_increment && o.every != 1)
     r.fail("stress_increment",
            "filters each step's change: needs every = 1, got every = " + std::to_string(o.every));
+  if (o.order > 2 && o.stress && !o.stress_increment)
+    r.fail("order", "orders above 2 filter the stress only by its change (stress_increment = "
+                    "true): on the stress itself the filter of order 16 amplifies a mode at the "
+                    "edges (docs/stability/tip_mode.md, \"Filters of higher order\")");
   const std::string side = r.string("side", "all");
   if (side != "all" && side != "behind")
     r.fail("side", "must be \"all\" or \"behind\", got " + quoted(side));

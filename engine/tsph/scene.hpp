@@ -167,6 +167,14 @@
 //   radius_spacings = 3                       [3] R in units of the smallest spacing, in (0, 100]
 //   every = 1                                 [1] steps between applications
 //   strength = 1.0                            [1] α at the tip, in (0, 1]
+//   order = 2                                 [2] even, 2 … 16: f ← f − α(−D)^{order/2} f with
+//                                             D f = f̃ − f (order 2 is the update above). On a
+//                                             line the transfer is 1 − α sin^order(θ/2): the
+//                                             period-2Δx component still goes, a smooth field
+//                                             changes by O(Δx^order). Above 2: fixed particles
+//                                             only (the halo of D's powers is planned once), and
+//                                             the stress only with stress_increment (on σ itself
+//                                             an edge mode with |−D| > 1 is amplified)
 //   fields = "velocity"                       ["velocity"] "velocity", "stress" or "both"
 //   stress_increment = false                  [false] filter the stress's change over each step
 //                                             (σ ← σ + α(Δ̃σ − Δσ), Δσ = σ − σ at the step's
@@ -374,6 +382,7 @@ struct TipFilterOptions {
   double radius_spacings = 3;
   int every = 1;
   double strength = 1;
+  int order = 2;                  // 2m: f ← f − α(−D)^m f, D = F − I (tip_filter.hpp)
   bool velocity = true, stress = false;
   bool stress_increment = false;  // filter the stress's change over each step (every = 1)
   bool behind_only = false;       // side = "behind": only particles behind the tip

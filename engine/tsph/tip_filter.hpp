@@ -9,6 +9,14 @@
 // keeps linear fields. The update f_I ← f_I + α_I (f̃_I − f_I) with α_I = strength·½(1 + cos πr/R)
 // fades to nothing at the filter radius R. Components a boundary prescribes are left alone.
 //
+// Order (order = 2m, default 2): with D = F − I (F the filter above, so f + Df is the 1-2-1
+// filter), f ← f − α(−D)^m f. On a line −D has the symbol sin²(θ/2), so the filter's transfer
+// is 1 − α sin^{2m}(θ/2): it still removes the period-2Δx component exactly, and it changes a
+// smooth field by O(Δx^{2m}) instead of O(Δx²) (the explicit filters of order 2m of Visbal &
+// Gaitonde 2002). D^k is needed at a target's neighbours up to k cell layers away: `level` plans,
+// from the step-2 pairs and the cells, where D^k must be computed (a particle's level is the
+// highest power needed there), so a pass touches only that halo.
+//
 // Stress increment (stress_increment): the stress is filtered by its change over the step,
 // Δσ = σ − σ_start with σ_start the stress at the step's start: σ ← σ + α(Δ̃σ − Δσ). Filtering σ
 // itself every step smooths what is already there again and again (the singular profile at the
@@ -45,6 +53,10 @@ struct TipFilter {
   int first_field = 0, last_field = 0;            // the filtered fields [first, last)
   bool stress_increment = false;                  // filter the stress's change over the step
   Kokkos::Array<Kokkos::View<Scalar*, MemorySpace>, NS> start;  // σ at the step's start
+  int half_order = 1;                        // m: the filter is f − α(−D)^m f
+  Kokkos::View<int*, MemorySpace> halo;      // real particles where some D^k is needed
+  Kokkos::View<int*, MemorySpace> level;     // per real particle: the highest k needed
+  Kokkos::View<Scalar**, MemorySpace> diff;  // per real particle and field: D^k f
 
   bool enabled() const { return every > 0 && target.extent(0) > 0; }
 
@@ -100,6 +112,49 @@ struct TipFilter {
     return f;
   }
 
+  /// Plans the filter's order 2m (m = half_order ≥ 1) on fixed pairs: the targets need D^m; a
+  /// particle that is a vertex of a cell that a particle needing D^k reads (its step-2 virtual
+  /// neighbours) needs D^{k−1}. `off`, `nb`: the step-2 pair lists (real targets, virtual
+  /// sources); `cells(c, q)`: the vertices of cell c; host views. Exact for these pairs: with
+  /// moving particles or a new triangulation the halo would have to be planned again.
+  template <class Offsets, class Indices, class HostCells>
+  void plan_order(int m, const Offsets& off, const Indices& nb, const HostCells& cells,
+                  std::size_t n_real) {
+    half_order = m;
+    std::vector<int> lv(n_real, 0);
+    auto ht = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), target);
+    std::vector<int> front;
+    for (std::size_t k = 0; k < ht.extent(0); ++k) {
+      lv[std::size_t(ht(k))] = m;
+      front.push_back(ht(k));
+    }
+    for (int k = m; k > 1; --k) {  // the particles needing D^k read cells of D^{k−1}
+      std::vector<int> next;
+      for (int i : front)
+        for (auto p = off(i); p < off(i + 1); ++p)
+          for (int q = 0; q < int(cells.extent(1)); ++q) {
+            const int j = cells(nb(p), q);
+            if (lv[std::size_t(j)] < k - 1) {
+              if (lv[std::size_t(j)] == 0) next.push_back(j);
+              lv[std::size_t(j)] = k - 1;
+            }
+          }
+      front.insert(front.end(), next.begin(), next.end());
+    }
+    std::vector<int> h;
+    for (std::size_t i = 0; i < n_real; ++i)
+      if (lv[i] > 0) h.push_back(int(i));
+    halo = Kokkos::View<int*, MemorySpace>("tsph::tip_filter::halo", h.size());
+    level = Kokkos::View<int*, MemorySpace>("tsph::tip_filter::level", n_real);
+    auto hh = Kokkos::create_mirror_view(halo);
+    auto hl = Kokkos::create_mirror_view(level);
+    for (std::size_t k = 0; k < h.size(); ++k) hh(k) = h[k];
+    for (std::size_t i = 0; i < n_real; ++i) hl(i) = lv[i];
+    Kokkos::deep_copy(halo, hh);
+    Kokkos::deep_copy(level, hl);
+    diff = Kokkos::View<Scalar**, MemorySpace>("tsph::tip_filter::diff", n_real, FIELDS);
+  }
+
   using Fields = Kokkos::View<Scalar*, MemorySpace>;
 
   /// Field f at particle j (velocity, then stress), or with `inc` the stress's change since s0.
@@ -147,22 +202,71 @@ struct TipFilter {
             mean(c, f) = m / CORNERS;
           }
         });
-    const auto tgt = target;
-    const auto al = alpha;
-    const auto kp = keep;
     const auto off = to_real.list.offsets;
     const auto nb = to_real.list.indices;
     const auto wa = to_real.a;
+    const auto tgt = target;
+    const auto al = alpha;
+    const auto kp = keep;
+    if (half_order == 1) {  // the 1-2-1 filter: D f at the targets only
+      Kokkos::parallel_for(
+          "tsph::tip_filter::blend", Kokkos::RangePolicy<ExecSpace>(exec, 0, tgt.extent(0)),
+          KOKKOS_LAMBDA(const int k) {
+            const int i = tgt(k);
+            for (int f = f0; f < f1; ++f) {
+              if (kp(k) & (1 << f)) continue;
+              Scalar low = 0;
+              for (std::int64_t p = off(i); p < off(i + 1); ++p) low += wa(p) * mean(nb(p), f);
+              const Scalar now =
+                  value(v, s, s0, false, f, i) + al(k) * (low - value(v, s, s0, inc, f, i));
+              if (f < Dim)
+                v[f](i) = now;
+              else
+                s[f - Dim](i) = now;
+            }
+          });
+      Kokkos::Profiling::popRegion();
+      return;
+    }
+    // Order 2m: D^k f for k = 1 … m on the halo (in place: a particle's D^k reads its own D^{k−1}
+    // and the cell means of D^{k−1}, computed before), then f − α(−D)^m f at the targets.
+    const auto h = halo;
+    const auto lv = level;
+    const auto d = diff;
+    const int m = half_order;
+    for (int k = 1; k <= m; ++k) {
+      if (k > 1)  // the cell means of D^{k−1}, in the cells whose vertices all have it
+        Kokkos::parallel_for(
+            "tsph::tip_filter::cell_mean_diff",
+            Kokkos::RangePolicy<ExecSpace>(exec, 0, mean.extent(0)), KOKKOS_LAMBDA(const int c) {
+              for (int q = 0; q < CORNERS; ++q)
+                if (lv(cells(c, q)) < k - 1) return;
+              for (int f = f0; f < f1; ++f) {
+                Scalar sum = 0;
+                for (int q = 0; q < CORNERS; ++q) sum += d(cells(c, q), f);
+                mean(c, f) = sum / CORNERS;
+              }
+            });
+      Kokkos::parallel_for(
+          "tsph::tip_filter::diff", Kokkos::RangePolicy<ExecSpace>(exec, 0, h.extent(0)),
+          KOKKOS_LAMBDA(const int q) {
+            const int i = h(q);
+            if (lv(i) < k) return;
+            for (int f = f0; f < f1; ++f) {
+              Scalar low = 0;
+              for (std::int64_t p = off(i); p < off(i + 1); ++p) low += wa(p) * mean(nb(p), f);
+              d(i, f) = low - (k == 1 ? value(v, s, s0, inc, f, i) : d(i, f));
+            }
+          });
+    }
+    const Scalar sign = m % 2 ? Scalar(1) : Scalar(-1);  // −(−1)^m
     Kokkos::parallel_for(
         "tsph::tip_filter::blend", Kokkos::RangePolicy<ExecSpace>(exec, 0, tgt.extent(0)),
         KOKKOS_LAMBDA(const int k) {
           const int i = tgt(k);
           for (int f = f0; f < f1; ++f) {
             if (kp(k) & (1 << f)) continue;
-            Scalar low = 0;
-            for (std::int64_t p = off(i); p < off(i + 1); ++p) low += wa(p) * mean(nb(p), f);
-            const Scalar now =
-                value(v, s, s0, false, f, i) + al(k) * (low - value(v, s, s0, inc, f, i));
+            const Scalar now = value(v, s, s0, false, f, i) + sign * al(k) * d(i, f);
             if (f < Dim)
               v[f](i) = now;
             else
