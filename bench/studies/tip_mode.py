@@ -120,6 +120,14 @@ def run_engine(out, sets):
     return {k: np.array([float(r[k]) for r in data]) for k in data[0]}, summary
 
 
+def write_rows(name, rows):
+    """The dicts `rows` as docs/stability/`name`, columns in the first row's order."""
+    with open(os.path.join(OUT, name), "w", newline="") as f:
+        wr = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+        wr.writeheader()
+        wr.writerows(rows)
+
+
 def at(s, key, t):
     """Column `key` of a run's sif.csv columns `s` at the sample nearest t / t_c = t."""
     return s[key][np.argmin(np.abs(s["t_over_tc"] - t))]
@@ -156,10 +164,7 @@ def refinement(tmp):
                              max_change_K_percent=max_change(s, base),
                              error_K_percent=e["K_normalised"],
                              error_K_J_percent=e["K_J_normalised"]))
-    with open(os.path.join(OUT, "tip_mode_refinement.csv"), "w", newline="") as f:
-        wr = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        wr.writeheader()
-        wr.writerows(rows)
+    write_rows("tip_mode_refinement.csv", rows)
     print("\n| spacing | run | alt σ_yy 3 / 10 t_c | over K_J 3 / 10 t_c | alt opening 3 / 10 t_c | "
           "σ_near/σ0 at 10 t_c | amplitude / σ0 at 10 t_c | max ΔK on [1.5, 3] t_c | "
           "error vs 2×Freund K / K_J |")
@@ -195,10 +200,7 @@ def scan(tmp, base):
                              max_change_K_percent=max_change(s, base),
                              error_K_percent=summary["errors"]["K_normalised"],
                              error_K_J_percent=summary["errors"]["K_J_normalised"]))
-    with open(os.path.join(OUT, "tip_mode_scan.csv"), "w", newline="") as f:
-        wr = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        wr.writeheader()
-        wr.writerows(rows)
+    write_rows("tip_mode_scan.csv", rows)
     print("\n| R (Δx) | strength | alt σ_yy 3 / 10 t_c | over K_J 3 / 10 t_c | max ΔK on [1.5, 3] t_c "
           "| error vs 2×Freund K / K_J |")
     print("|---|---|---|---|---|---|")
@@ -239,10 +241,7 @@ def order_scan(tmp, base):
                                       and at(s, "tip_alt_stress_kj", 10) < 0.05
                                       and max_change(s, base) < 1.0),
                              wall_s=summary["wall_s"]))
-    with open(os.path.join(OUT, "tip_mode_order_scan.csv"), "w", newline="") as f:
-        wr = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        wr.writeheader()
-        wr.writerows(rows)
+    write_rows("tip_mode_order_scan.csv", rows)
     print("\n| order | R (Δx) | alt σ_yy 10 t_c, over K_J | K/K_untreated − 1 on [1.5, 3] t_c "
           "(least … largest) | max ΔK, ΔK_J | target met |")
     print("|---|---|---|---|---|---|")

@@ -838,17 +838,15 @@ class Solver {
         o.tips, o.ahead, 0.25 * scene.min_spacing(),
         scene.tip_filter_radius(), o.strength, o.every, o.velocity,
         o.stress, o.stress_increment, init.x, init.y, virt_.size(), keep_bits);
-    if (o.order > 2) {
-      if (Effects::moving_particles)
-        throw std::invalid_argument(
-            "tip_filter.order = " + std::to_string(o.order) +
-            ": orders above 2 need fixed particles (the halo of D's powers is planned once from "
-            "the pairs and cells); drop the moving-particles effect or use order = 2");
-      const auto off = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), to_real_.list.offsets);
-      const auto nb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), to_real_.list.indices);
-      const auto hc = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), cells_);
-      tip_filter_.plan_order(o.order / 2, off, nb, hc, real_.size());
-    }
+    if (o.order > 2 && Effects::moving_particles)
+      throw std::invalid_argument(
+          "tip_filter.order = " + std::to_string(o.order) +
+          ": orders above 2 need fixed particles (the halo of D's powers is planned once from "
+          "the pairs and cells); drop the moving-particles effect or use order = 2");
+    const auto off = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), to_real_.list.offsets);
+    const auto nb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), to_real_.list.indices);
+    const auto hc = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), cells_);
+    tip_filter_.plan_order(o.order / 2, off, nb, hc, real_.size());
   }
 
   /// [tip_faces]: each tip's real particle (the nearest to tip_m, within half a spacing) and the

@@ -112,8 +112,8 @@ struct TipFilter {
     return f;
   }
 
-  /// Plans the filter's order 2m (m = half_order ≥ 1) on fixed pairs: the targets need D^m; a
-  /// particle that is a vertex of a cell that a particle needing D^k reads (its step-2 virtual
+  /// Plans the filter's order 2m (m = half_order ≥ 1; m = 1 needs no pairs): the targets need D^m;
+  /// a particle that is a vertex of a cell that a particle needing D^k reads (its step-2 virtual
   /// neighbours) needs D^{k−1}. `off`, `nb`: the step-2 pair lists (real targets, virtual
   /// sources); `cells(c, q)`: the vertices of cell c; host views. Exact for these pairs: with
   /// moving particles or a new triangulation the halo would have to be planned again.
@@ -208,28 +208,9 @@ struct TipFilter {
     const auto tgt = target;
     const auto al = alpha;
     const auto kp = keep;
-    if (half_order == 1) {  // the 1-2-1 filter: D f at the targets only
-      Kokkos::parallel_for(
-          "tsph::tip_filter::blend", Kokkos::RangePolicy<ExecSpace>(exec, 0, tgt.extent(0)),
-          KOKKOS_LAMBDA(const int k) {
-            const int i = tgt(k);
-            for (int f = f0; f < f1; ++f) {
-              if (kp(k) & (1 << f)) continue;
-              Scalar low = 0;
-              for (std::int64_t p = off(i); p < off(i + 1); ++p) low += wa(p) * mean(nb(p), f);
-              const Scalar now =
-                  value(v, s, s0, false, f, i) + al(k) * (low - value(v, s, s0, inc, f, i));
-              if (f < Dim)
-                v[f](i) = now;
-              else
-                s[f - Dim](i) = now;
-            }
-          });
-      Kokkos::Profiling::popRegion();
-      return;
-    }
-    // Order 2m: D^k f for k = 1 … m on the halo (in place: a particle's D^k reads its own D^{k−1}
-    // and the cell means of D^{k−1}, computed before), then f − α(−D)^m f at the targets.
+    // D^k f for k = 1 … m on the halo (in place: a particle's D^k reads its own D^{k−1} and the
+    // cell means of D^{k−1}, computed before), then f − α(−D)^m f at the targets. Order 2 (m = 1):
+    // the halo is the targets, f + α D f.
     const auto h = halo;
     const auto lv = level;
     const auto d = diff;
