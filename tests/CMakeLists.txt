@@ -111,7 +111,8 @@ set_tests_properties(unit_stability PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false"
 
 # BEGIN tip (owner: crack tip mode)
 # The odd–even crack-tip mode (method.md §9): the metric on synthetic fields, the tip filter on
-# the half model to 10 t_c (two runs of 445 steps), Serial against OpenMP bit for bit.
+# the half model to 10 t_c (runs of 445 steps at 0.05 m, two at 0.025 m), the filter of order 16
+# meeting issue 6's target, Serial against OpenMP bit for bit.
 add_executable(unit_tip_mode test_main.cpp test_tip_mode.cpp)
 target_link_libraries(unit_tip_mode PRIVATE tsph::engine GTest::gtest)
 target_compile_definitions(unit_tip_mode PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
