@@ -196,7 +196,7 @@ TEST(TipMode, VelocityFilterTenCrackTimes) {
   // alternating opening velocity 0.904 → 0.642; K (stress fit) on [1.5, 3] t_c moves by at most
   // 0.92 %, K_J by 0.33 %; error vs 2 × Freund: K 1.553 → 1.642 %, K_J 0.215 → 0.158 %.
   // The target of issue 6 (alternating σ_yy below 0.05 at 10 t_c with K within 1 %) is NOT met
-  // by this filter: see DISABLED_TargetFivePercent.
+  // by this filter: see HighOrderFilterMeetsTheTargetAtTheScenesSpacing.
   const CrackRun base = run_crack({}), filt = run_crack(FILTER);
   const double dk = max_change(filt, base, &CrackRun::k);
   const double dkj = max_change(filt, base, &CrackRun::k_j);
