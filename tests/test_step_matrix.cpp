@@ -213,12 +213,12 @@ tsph::Scene coarse_crack(std::vector<std::string> sets) {
 }  // namespace
 
 // The tip filter of order 16 (tip_filter.order; docs/stability/tip_mode.md, "Filters of higher
-// order") reaches D^8: on a lattice −D's spectrum lies in [0, 1] (so 1 − α(−D)^8 cannot amplify),
-// but at the edges the FPM values extrapolate and −D has modes beyond 1. Measured (numpy, the
-// same matrices): the untreated half model's top |λ| − 1 is 1.803e-5 per step; the case's
-// treatment (tip faces, both fields, the stress by its change, R = 8Δx) 1.791e-5: nothing new
-// grows. The same filter on the stress itself: 7.44e-3 per step, an edge mode amplified by
-// the filter every step; the parser refuses it (unit_tip_mode
+// order") reaches D^8, and 1 − α(−D)^8 amplifies any mode with −D beyond 2^{1/8} (a checkerboard's
+// triangle means are ±1/3, not 0; at the edges the FPM values extrapolate). Measured (printed by
+// this test; not from the step-matrix study): the untreated half model's top |λ| − 1 is 1.803e-5
+// per step; the case's treatment (tip faces, both fields, the stress by its change, R = 8Δx)
+// 1.791e-5: nothing new grows. The same filter on the stress itself: 7.44e-3 per step, an edge
+// mode amplified by the filter every step; the parser refuses it (unit_tip_mode
 // TipMode.HighOrderFilterFiltersTheStressOnlyByItsChange), so it is built here past the parser.
 TEST(StepMatrix, HighOrderTipFilterAddsNoGrowingModeOnTheIncrement) {
   const std::vector<std::string> treatment = {
