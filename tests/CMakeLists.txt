@@ -95,6 +95,10 @@ add_test(NAME cli.checkpoint_stress_increment
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/checkpoint_weighted.sh $<TARGET_FILE:tsph_cli>
                  ${PROJECT_SOURCE_DIR}/cases stress_increment)
 set_tests_properties(cli.checkpoint_stress_increment PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
+add_test(NAME cli.checkpoint_high_order_filter
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/checkpoint_weighted.sh $<TARGET_FILE:tsph_cli>
+                 ${PROJECT_SOURCE_DIR}/cases high_order)
+set_tests_properties(cli.checkpoint_high_order_filter PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
 
 # BEGIN stab (owner: stability suite)
 # cases/stability/*.toml through run_scene and the Solver, outputs under
