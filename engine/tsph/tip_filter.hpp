@@ -26,6 +26,7 @@
 // each target's own fields, so the result is the same bits on any number of threads.
 #include <Kokkos_Core.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -53,10 +54,12 @@ struct TipFilter {
   int first_field = 0, last_field = 0;            // the filtered fields [first, last)
   bool stress_increment = false;                  // filter the stress's change over the step
   Kokkos::Array<Kokkos::View<Scalar*, MemorySpace>, NS> start;  // σ at the step's start
-  int half_order = 1;                        // m: the filter is f − α(−D)^m f
-  Kokkos::View<int*, MemorySpace> halo;      // real particles where some D^k is needed
-  Kokkos::View<int*, MemorySpace> level;     // per real particle: the highest k needed
-  Kokkos::View<Scalar**, MemorySpace> diff;  // per real particle and field: D^k f
+  int half_order = 1;                          // m: the filter is f − α(−D)^m f
+  Kokkos::View<int*, MemorySpace> halo;        // real particles where some D^k is needed
+  Kokkos::View<int*, MemorySpace> level;       // per real particle: the highest k needed
+  Kokkos::View<Scalar**, MemorySpace> diff;    // per real particle and field: D^k f
+  Kokkos::View<int*, MemorySpace> halo_cells;  // m > 1: cells whose vertices all have a level
+  Kokkos::View<int*, MemorySpace> cell_level;  // per halo cell: its vertices' lowest level
 
   bool enabled() const { return every > 0 && target.extent(0) > 0; }
 
@@ -153,6 +156,27 @@ struct TipFilter {
     Kokkos::deep_copy(halo, hh);
     Kokkos::deep_copy(level, hl);
     diff = Kokkos::View<Scalar**, MemorySpace>("tsph::tip_filter::diff", n_real, FIELDS);
+    // The cells whose mean of D^k (k ≥ 1) can be formed: every vertex has D^1 at least.
+    std::vector<int> hc, cl;
+    for (std::size_t c = 0; m > 1 && c < cells.extent(0); ++c) {
+      int low = m;
+      for (int q = 0; q < int(cells.extent(1)); ++q)
+        low = std::min(low, lv[std::size_t(cells(c, q))]);
+      if (low > 0) {
+        hc.push_back(int(c));
+        cl.push_back(low);
+      }
+    }
+    halo_cells = Kokkos::View<int*, MemorySpace>("tsph::tip_filter::halo_cells", hc.size());
+    cell_level = Kokkos::View<int*, MemorySpace>("tsph::tip_filter::cell_level", cl.size());
+    auto hhc = Kokkos::create_mirror_view(halo_cells);
+    auto hcl = Kokkos::create_mirror_view(cell_level);
+    for (std::size_t k = 0; k < hc.size(); ++k) {
+      hhc(k) = hc[k];
+      hcl(k) = cl[k];
+    }
+    Kokkos::deep_copy(halo_cells, hhc);
+    Kokkos::deep_copy(cell_level, hcl);
   }
 
   using Fields = Kokkos::View<Scalar*, MemorySpace>;
@@ -214,14 +238,16 @@ struct TipFilter {
     const auto h = halo;
     const auto lv = level;
     const auto d = diff;
+    const auto hc = halo_cells;
+    const auto cl = cell_level;
     const int m = half_order;
     for (int k = 1; k <= m; ++k) {
-      if (k > 1)  // the cell means of D^{k−1}, in the cells whose vertices all have it
+      if (k > 1)  // the cell means of D^{k−1}, in the halo cells whose vertices all have it
         Kokkos::parallel_for(
             "tsph::tip_filter::cell_mean_diff",
-            Kokkos::RangePolicy<ExecSpace>(exec, 0, mean.extent(0)), KOKKOS_LAMBDA(const int c) {
-              for (int q = 0; q < CORNERS; ++q)
-                if (lv(cells(c, q)) < k - 1) return;
+            Kokkos::RangePolicy<ExecSpace>(exec, 0, hc.extent(0)), KOKKOS_LAMBDA(const int r) {
+              if (cl(r) < k - 1) return;
+              const int c = hc(r);
               for (int f = f0; f < f1; ++f) {
                 Scalar sum = 0;
                 for (int q = 0; q < CORNERS; ++q) sum += d(cells(c, q), f);
