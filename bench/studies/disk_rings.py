@@ -17,6 +17,22 @@ Runs: one revolution at the scene's C = 0.8 (a snapshot every eighth of a revolu
 with time.advection = "field" (the particles moved by the virtual particles' velocity field), and
 an eighth of a revolution at C = 0.8, 0.4 and 0.2 (is the drift made per step, or per unit time?).
 
+What still grows with time.advection = "field" (two revolutions, a snapshot every quarter; and one
+revolution's time at Ω = 5 and 20 rad/s and at C = 0.4), per group of particles (each ring, the
+rim, the rings inside ring RINGS − 1), from each particle's neighbourhood (the particles within
+1.5 Δx of it in the initial layout, itself included; this study's, close to but not the engine's
+`baseline::non_affine_disorder`, which takes the first ring of cell neighbours):
+
+- the non-affine displacement: the rms residual of the best affine map of the neighbourhood from
+  its initial to its current positions, rms over the group, in units of Δx (a D²_min);
+- the non-affine velocity: the same residual of the velocities over the current positions, µm/s;
+- the within-ring spread: the standard deviation over a ring of the radial drift (as above) and
+  of the azimuthal one (the angle about the centroid, less the best rigid rotation, times r0), µm;
+- the strain from the positions against the strain from the stress: the symmetric U − I of the
+  polar decomposition F = RU of the neighbourhood's best affine map, against the plane-stress
+  compliance applied to Rᵀ σ R (the particle's stress turned back by the same R), both on the
+  initial ring's radial and hoop axes, ring means, in 1e-6.
+
 Writes DIR (default docs/stability/): disk_rings.csv (one row per run, snapshot and ring) and
 disk_rings.md (its tables, all computed here).
 """
@@ -135,6 +151,76 @@ def outer_band(out):
             1e6 * np.mean(cell), 1e6 * np.std(cell), len(band))
 
 
+def neighbourhoods(p0, dx):
+    """Each particle's neighbourhood in the initial layout: the particles within 1.5 dx of it,
+    itself included."""
+    return [np.flatnonzero(np.hypot(*(p0 - x).T) < 1.5 * dx) for x in p0]
+
+
+def affine_fit(a, b):
+    """The best affine map from the points a to the values b (least squares, both centred):
+    the gradient F (b − b̄ ≈ F (a − ā)) and each point's residual."""
+    a, b = a - a.mean(0), b - b.mean(0)
+    f = np.linalg.lstsq(a, b, rcond=None)[0].T
+    return f, b - a @ f.T
+
+
+def snapshot_names(out):
+    """The snapshots at the run's regular interval (not the last step's, when it is off it)."""
+    snaps = sorted(f for f in os.listdir(os.path.join(out, "snapshots")) if f.endswith(".vtp"))
+    every = snapshot_step(snaps[1])
+    return [n for n in snaps if snapshot_step(n) % every == 0]
+
+
+def snapshot_step(name):
+    return int(name.split("_")[1].split(".")[0])
+
+
+def non_affine(out, snaps):
+    """Per snapshot name: the per-particle rms non-affine residual of the displacement (m) and
+    of the velocity (m/s) over the neighbourhoods, the radial and azimuthal drift (m), and
+    the strain from the positions and from the stress on each particle's initial radial and
+    hoop axes (eps_rr, eps_tt from the positions, then from the stress). Also each particle's
+    ring."""
+    p0, _ = read_vtp(os.path.join(out, "snapshots", snaps[0]))
+    q0 = p0 - p0.mean(0)
+    r0 = np.hypot(*q0.T)
+    th0 = np.arctan2(q0[:, 1], q0[:, 0])
+    axes = np.where(r0[:, None] > 1e-12, q0 / np.maximum(r0, 1e-300)[:, None], [1.0, 0.0])
+    nb = neighbourhoods(p0, R / RINGS)
+    res = {}
+    for name in snaps:
+        p, s = read_vtp(os.path.join(out, "snapshots", name))
+        q = p - p.mean(0)
+        r = np.hypot(*q.T)
+        e = np.sum((r - r0) * r0) / np.sum(r0 * r0)
+        dth = np.angle(np.exp(1j * (np.arctan2(q[:, 1], q[:, 0]) - th0)))
+        rot = np.sum(dth * r0 * r0) / np.sum(r0 * r0)
+        dpos, dvel, eps = np.zeros(len(p)), np.zeros(len(p)), np.zeros((len(p), 4))
+        for i, n in enumerate(nb):
+            f, rp = affine_fit(p0[n], p[n])
+            dpos[i] = math.sqrt(np.mean(np.sum(rp * rp, 1)))
+            dvel[i] = math.sqrt(np.mean(np.sum(affine_fit(p[n], s["velocity"][n])[1] ** 2, 1)))
+            u_, _, vt = np.linalg.svd(f)
+            turn = u_ @ vt
+            u = turn.T @ f
+            from_pos = 0.5 * (u + u.T) - np.eye(2)
+            sig = turn.T @ np.array([[s["stress_xx"][i], s["stress_xy"][i]],
+                                     [s["stress_xy"][i], s["stress_yy"][i]]]) @ turn
+            from_stress = ((1 + NU) * sig - NU * np.trace(sig) * np.eye(2)) / E
+            radial_axis = axes[i]
+            hoop_axis = np.array([-radial_axis[1], radial_axis[0]])
+            eps[i] = [radial_axis @ from_pos @ radial_axis, hoop_axis @ from_pos @ hoop_axis,
+                      radial_axis @ from_stress @ radial_axis, hoop_axis @ from_stress @ hoop_axis]
+        res[name] = dict(disp=dpos, vel=dvel, radial=r - r0 - e * r0,
+                         azimuthal=np.angle(np.exp(1j * (dth - rot))) * r0, eps=eps)
+    return np.rint(r0 / (R / RINGS)).astype(int), res
+
+
+def rms(x):
+    return math.sqrt(np.mean(np.asarray(x) ** 2))
+
+
 def ring_rows(name, courant, rows, dt):
     """The CSV rows of one run's snapshots (rings_of rows)."""
     return [dict(run=name, courant=courant, step=step, revolutions=f"{step * dt / REV:.4f}",
@@ -147,6 +233,117 @@ def steady(r):
     w = RHO * OMEGA ** 2
     return (1e-3 * (3 + NU) / 8 * w * (R * R - r * r),
             1e-3 * w * ((3 + NU) * R * R - (1 + 3 * NU) * r * r) / 8)
+
+
+def field_growth(tmp, csv_rows):
+    """Section 5: what still grows with time.advection = "field" (the module docstring's
+    measures). Appends its rows to csv_rows; returns its markdown lines."""
+    field = ["--set", 'time.advection="field"']
+    out = os.path.join(tmp, "field2")
+    dt = run(out, 0.8, 2.0, 8, field)
+    snaps = snapshot_names(out)
+    ring, res = non_affine(out, snaps)
+    rim, inner = ring == RINGS, ring < RINGS - 1
+    dx = R / RINGS
+    md = ["## What still grows with the field advection\n",
+          "Two revolutions with `time.advection = \"field\"` (rings 5, C = 0.8), a snapshot "
+          "every quarter revolution. D²_min here is this study's (the docstring: neighbours "
+          "within 1.5 Δx, itself included), in Δx; the non-affine velocity in µm/s; the ring "
+          "separation and the spreads in µm:\n",
+          f"| revolutions | D²_min, all | the rim | rings < {RINGS - 1} | ring {RINGS} − ring "
+          f"{RINGS - 1}, ring means | radial spread in the rim | azimuthal spread in the rim | "
+          f"radial spread in ring 1 | non-affine velocity, all | the rim |",
+          "|---|---|---|---|---|---|---|---|---|---|"]
+    for name in snaps[1:]:
+        m = res[name]
+        step = snapshot_step(name)
+        sep = 1e6 * (m["radial"][rim].mean() - m["radial"][ring == RINGS - 1].mean())
+        spread = [1e6 * np.std(m["radial"][rim]), 1e6 * np.std(m["azimuthal"][rim]),
+                  1e6 * np.std(m["radial"][ring == 1])]
+        csv_rows.append(dict(
+            run="two revolutions, C = 0.8, time.advection = field", courant=0.8, step=step,
+            revolutions=f"{step * dt / REV:.4f}", disorder_all_dx=f"{rms(m['disp']) / dx:.6g}",
+            disorder_rim_dx=f"{rms(m['disp'][rim]) / dx:.6g}",
+            disorder_inner_dx=f"{rms(m['disp'][inner]) / dx:.6g}", separation_um=f"{sep:.6g}",
+            rim_radial_spread_um=f"{spread[0]:.6g}", rim_azimuthal_spread_um=f"{spread[1]:.6g}",
+            ring1_radial_spread_um=f"{spread[2]:.6g}",
+            nonaffine_velocity_um_s=f"{1e6 * rms(m['vel']):.6g}",
+            nonaffine_velocity_rim_um_s=f"{1e6 * rms(m['vel'][rim]):.6g}"))
+        md.append(f"| {step * dt / REV:.2f} | {rms(m['disp']) / dx:.3e} | "
+                  f"{rms(m['disp'][rim]) / dx:.3e} | {rms(m['disp'][inner]) / dx:.3e} | "
+                  f"{sep:.2f} | {spread[0]:.2f} | {spread[1]:.2f} | {spread[2]:.2f} | "
+                  f"{1e6 * rms(m['vel']):.1f} | {1e6 * rms(m['vel'][rim]):.1f} |")
+    one, last = res[snaps[len(snaps) // 2]], res[snaps[-1]]
+    half = res[snaps[len(snaps) // 4]]
+    md.append("")
+    seps = [float(row["separation_um"]) for row in csv_rows[-len(snaps) + 1:]]
+    md.append(f"The ring means settle: the separation of the rim from ring {RINGS - 1} grows by "
+              f"{seps[1] - seps[0]:.2f} µm in the second quarter and by {seps[-1] - seps[-2]:.2f} "
+              f"in the last. The spread within each ring and D²_min keep growing, about "
+              f"linearly: D²_min adds {(rms(last['disp']) - rms(one['disp'])) / dx:.2e} Δx "
+              f"over the second revolution, against "
+              f"{2 * (rms(one['disp']) - rms(half['disp'])) / dx:.2e} over the second half of "
+              f"the first, doubled. The rim carries most of it. The non-affine part of the "
+              f"particles' own velocity does not grow: after the start's transient (the first "
+              f"quarter: {1e6 * rms(res[snaps[1]]['vel']):.1f} µm/s) it holds at "
+              f"{1e6 * rms(one['vel']):.1f} µm/s after one revolution and "
+              f"{1e6 * rms(last['vel']):.1f} after two, a pattern fixed in the turning body. The "
+              f"part of it that the velocity field carries moves the particles by the same "
+              f"amount in every unit of time: the linear growth of disk_drift.md.\n")
+
+    # The steady non-affine velocity against Ω and C, at the time of one revolution at Ω = 10.
+    md.append("The steady non-affine velocity (µm/s, rms over all particles, at the time of one "
+              "revolution at Ω = 10 rad/s) and D²_min's growth over the second half of that time "
+              "(Δx):\n")
+    md.append("| Ω (rad/s) | C | non-affine velocity | over the scene's | D²_min growth | over the scene's |")
+    md.append("|---|---|---|---|---|---|")
+    base = None
+    for omega, courant in ((10.0, 0.8), (5.0, 0.8), (20.0, 0.8), (10.0, 0.4)):
+        o = os.path.join(tmp, f"field_{omega}_{courant}")
+        run(o, courant, 1.0, 4, field + [
+            "--set", f"initial.velocity_x={{ linear = [0.0, 0.0, {-omega!r}] }}",
+            "--set", f"initial.velocity_y={{ linear = [0.0, {omega!r}, 0.0] }}"])
+        sn = snapshot_names(o)
+        _, rw = non_affine(o, [sn[0], sn[2], sn[-1]])
+        vel = 1e6 * rms(rw[sn[-1]]["vel"])
+        growth = (rms(rw[sn[-1]]["disp"]) - rms(rw[sn[2]]["disp"])) / dx
+        base = base or (vel, growth)
+        csv_rows.append(dict(run=f"one revolution's time at Ω = 10, Ω = {omega:g}, C = {courant}, "
+                                 "time.advection = field", courant=courant,
+                             step=snapshot_step(sn[-1]), revolutions="1.0000",
+                             nonaffine_velocity_um_s=f"{vel:.6g}",
+                             disorder_growth_second_half_dx=f"{growth:.6g}"))
+        md.append(f"| {omega:g} | {courant} | {vel:.1f} | {vel / base[0]:.2f} | {growth:.3e} | "
+                  f"{growth / base[1]:.2f} |")
+    md.append("")
+    md.append("Both go about as Ω² and grow as the step falls: a pattern forced by the centrifugal "
+              "load and held by a damping that shrinks with Δt, the Taylor scheme's own (with "
+              "smaller steps still, the disk's modes grow: the lower Courant limit of "
+              "disk_drift.md).\n")
+
+    # Strain from the positions against strain from the stress, ring by ring, at the end.
+    md.append("Where the particles and the stress disagree: ring means at the end of the two "
+              "revolutions, strain in 1e-6 on the initial radial and hoop axes (ring 0 is the "
+              "centre particle):\n")
+    md.append("| ring | ε_rr, positions | ε_rr, stress | ε_θθ, positions | ε_θθ, stress |")
+    md.append("|---|---|---|---|---|")
+    for k in range(0, RINGS + 1):
+        a = 1e6 * last["eps"][ring == k].mean(0)
+        csv_rows.append(dict(run="two revolutions, C = 0.8, time.advection = field: strain",
+                             courant=0.8, step=snapshot_step(snaps[-1]), revolutions="2.0000",
+                             ring=k, eps_rr_positions=f"{a[0]:.6g}", eps_rr_stress=f"{a[2]:.6g}",
+                             eps_tt_positions=f"{a[1]:.6g}", eps_tt_stress=f"{a[3]:.6g}"))
+        md.append(f"| {k} | {a[0]:.2f} | {a[2]:.2f} | {a[1]:.2f} | {a[3]:.2f} |")
+    inside = 1e6 * last["eps"][inner].mean(0)
+    band = 1e6 * last["eps"][ring >= RINGS - 1].mean(0)
+    md.append("")
+    md.append(f"Inside ring {RINGS - 1} the two agree to a fraction of a microstrain on the mean "
+              f"(ε_rr {inside[0]:.2f} against {inside[2]:.2f}, ε_θθ {inside[1]:.2f} against "
+              f"{inside[3]:.2f}); over the outer band (rings {RINGS - 1} and {RINGS}) the "
+              f"positions are stretched radially by {band[0]:.1f} against {band[2]:.2f} from the "
+              f"stress, and by {band[1]:.2f} against {band[3]:.2f} around: the two sets "
+              f"disagree at the free rim.\n")
+    return md
 
 
 def main():
@@ -347,8 +544,12 @@ def main():
               f"centrifugal strain ρΩ²R²/E times the wave speed c: a spatial discretisation "
               f"effect of the loaded, rotating body.\n")
 
+    # 5. What still grows with the field advection.
+    md += field_growth(tmp, csv_rows)
+
     with open(os.path.join(args.out, "disk_rings.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(csv_rows[0].keys()))
+        names = list(dict.fromkeys(k for row in csv_rows for k in row))  # every run's columns
+        w = csv.DictWriter(f, fieldnames=names, restval="")
         w.writeheader()
         w.writerows(csv_rows)
     with open(os.path.join(args.out, "disk_rings.md"), "w") as f:
