@@ -291,6 +291,28 @@ def field_growth(tmp, csv_rows):
               f"part of it that the velocity field carries moves the particles by the same "
               f"amount in every unit of time: the linear growth of disk_drift.md.\n")
 
+    # The strain pattern in the positions, against the stress's, over time.
+    md.append(f"The positions build up a strain pattern that the stress does not have: over the "
+              f"rings inside ring {RINGS - 1}, the spread (standard deviation over the particles) "
+              f"of the strain from the positions and from the stress, on the radial and hoop "
+              f"axes, in 1e-6:\n")
+    md.append("| revolutions | ε_rr, positions | ε_rr, stress | ε_θθ, positions | ε_θθ, stress |")
+    md.append("|---|---|---|---|---|")
+    for name in snaps[2::2]:
+        sd = 1e6 * np.std(res[name]["eps"][inner], 0)
+        step = snapshot_step(name)
+        csv_rows.append(dict(run="two revolutions, C = 0.8, time.advection = field: strain spread "
+                                 f"inside ring {RINGS - 1}", courant=0.8, step=step,
+                             revolutions=f"{step * dt / REV:.4f}",
+                             eps_rr_positions=f"{sd[0]:.6g}", eps_rr_stress=f"{sd[2]:.6g}",
+                             eps_tt_positions=f"{sd[1]:.6g}", eps_tt_stress=f"{sd[3]:.6g}"))
+        md.append(f"| {step * dt / REV:.2f} | {sd[0]:.3f} | {sd[2]:.3f} | {sd[1]:.3f} | {sd[3]:.3f} |")
+    md.append("")
+    md.append("The stress's pattern holds; the positions' grows about linearly. The particles move "
+              "with the field's value at them, the stress integrates the field's gradient; the reading "
+              "here is that the two differ on the field's rough part, so each step moves the particles "
+              "relative to one another by a little that no strain rate records.\n")
+
     # The steady non-affine velocity against Ω and C, at the time of one revolution at Ω = 10.
     md.append("The steady non-affine velocity (µm/s, rms over all particles, at the time of one "
               "revolution at Ω = 10 rad/s) and D²_min's growth over the second half of that time "
