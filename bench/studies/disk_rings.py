@@ -338,10 +338,11 @@ def field_growth(tmp, csv_rows):
         md.append(f"| {omega:g} | {courant} | {vel:.1f} | {vel / base[0]:.2f} | {growth:.3e} | "
                   f"{growth / base[1]:.2f} |")
     md.append("")
-    md.append("Both go about as Ω² and grow as the step falls: a pattern forced by the centrifugal "
-              "load and held by a damping that shrinks with Δt, the Taylor scheme's own (with "
-              "smaller steps still, the disk's modes grow: the lower Courant limit of "
-              "disk_drift.md).\n")
+    md.append("Both go about as Ω² and grow as the step falls (halving it gives about 3 ×). That "
+              "fits a pattern forced by the centrifugal load and held by a damping that shrinks "
+              "with Δt, as the Taylor scheme's own does; this study measures the scalings, not "
+              "the damping. With smaller steps still the disk's modes grow: the lower Courant "
+              "limit of disk_drift.md.\n")
 
     # Strain from the positions against strain from the stress, ring by ring, at the end.
     md.append("Where the particles and the stress disagree: ring means at the end of the two "
