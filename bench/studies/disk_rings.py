@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Where the spinning disk's disorder lives: `./tsph study disk-rings [--out DIR]` (env TSPH_BUILD;
-about 3 min on 2 cores).
+about 40 s on 2 cores).
 
 disk_drift.py measures the disorder as one number (the non-affine D²_min). This study looks at
 the particles ring by ring. It runs cases/stability/spinning_disk.toml at rings = 5 (Δx = 0.2 m)
