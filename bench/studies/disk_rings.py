@@ -113,7 +113,7 @@ def rings_of(out):
         c, sn = q[:, 0] / np.maximum(r, 1e-300), q[:, 1] / np.maximum(r, 1e-300)
         srr = s["stress_xx"] * c * c + s["stress_yy"] * sn * sn + 2 * s["stress_xy"] * c * sn
         stt = s["stress_xx"] * sn * sn + s["stress_yy"] * c * c - 2 * s["stress_xy"] * c * sn
-        step = int(name.split("_")[1].split(".")[0])
+        step = snapshot_step(name)
         per = {k: (1e6 * drift[ring == k].mean(), 1e-3 * srr[ring == k].mean(),
                    1e-3 * stt[ring == k].mean()) for k in range(1, RINGS + 1)}
         rows.append((step, e, per))
@@ -254,10 +254,12 @@ def field_growth(tmp, csv_rows):
           f"{RINGS - 1}, ring means | radial spread in the rim | azimuthal spread in the rim | "
           f"radial spread in ring 1 | non-affine velocity, all | the rim |",
           "|---|---|---|---|---|---|---|---|---|---|"]
+    seps = []
     for name in snaps[1:]:
         m = res[name]
         step = snapshot_step(name)
         sep = 1e6 * (m["radial"][rim].mean() - m["radial"][ring == RINGS - 1].mean())
+        seps.append(sep)
         spread = [1e6 * np.std(m["radial"][rim]), 1e6 * np.std(m["azimuthal"][rim]),
                   1e6 * np.std(m["radial"][ring == 1])]
         csv_rows.append(dict(
@@ -276,7 +278,6 @@ def field_growth(tmp, csv_rows):
     one, last = res[snaps[len(snaps) // 2]], res[snaps[-1]]
     half = res[snaps[len(snaps) // 4]]
     md.append("")
-    seps = [float(row["separation_um"]) for row in csv_rows[-len(snaps) + 1:]]
     md.append(f"The ring means settle: the separation of the rim from ring {RINGS - 1} grows by "
               f"{seps[1] - seps[0]:.2f} µm in the second quarter and by {seps[-1] - seps[-2]:.2f} "
               f"in the last. The spread within each ring and D²_min keep growing, about "
