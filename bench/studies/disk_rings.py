@@ -96,9 +96,20 @@ def run(out, courant, revolutions, snapshots, sets=()):
     return dt
 
 
+def snapshot_files(out):
+    """The run's snapshot files, in step order."""
+    return sorted(f for f in os.listdir(os.path.join(out, "snapshots")) if f.endswith(".vtp"))
+
+
+def radial_drift(r, r0):
+    """The best uniform expansion e of the radii r against r0, and each particle's r − r0 − e r0."""
+    e = np.sum((r - r0) * r0) / np.sum(r0 * r0)
+    return e, r - r0 - e * r0
+
+
 def rings_of(out):
     """Per snapshot (after the first): step and per ring (drift µm, σ_rr, σ_θθ kPa)."""
-    snaps = sorted(f for f in os.listdir(os.path.join(out, "snapshots")) if f.endswith(".vtp"))
+    snaps = snapshot_files(out)
     p0, _ = read_vtp(os.path.join(out, "snapshots", snaps[0]))
     q0 = p0 - p0.mean(0)
     r0 = np.hypot(q0[:, 0], q0[:, 1])
@@ -108,8 +119,7 @@ def rings_of(out):
         p, s = read_vtp(os.path.join(out, "snapshots", name))
         q = p - p.mean(0)
         r = np.hypot(q[:, 0], q[:, 1])
-        e = np.sum((r - r0) * r0) / np.sum(r0 * r0)  # best uniform expansion
-        drift = r - r0 - e * r0
+        e, drift = radial_drift(r, r0)
         c, sn = q[:, 0] / np.maximum(r, 1e-300), q[:, 1] / np.maximum(r, 1e-300)
         srr = s["stress_xx"] * c * c + s["stress_yy"] * sn * sn + 2 * s["stress_xy"] * c * sn
         stt = s["stress_xx"] * sn * sn + s["stress_yy"] * c * c - 2 * s["stress_xy"] * c * sn
@@ -128,7 +138,7 @@ def outer_band(out):
     Delaunay triangulation of the initial positions (matplotlib's, standing in for the engine's
     CGAL cells, which the snapshots do not hold)."""
     import matplotlib.tri as mtri
-    snaps = sorted(f for f in os.listdir(os.path.join(out, "snapshots")) if f.endswith(".vtp"))
+    snaps = snapshot_files(out)
     p0, _ = read_vtp(os.path.join(out, "snapshots", snaps[0]))
     r0 = np.hypot(*(p0 - p0.mean(0)).T)
     ring = np.rint(r0 / (R / RINGS)).astype(int)
@@ -167,7 +177,7 @@ def affine_fit(a, b):
 
 def snapshot_names(out):
     """The snapshots at the run's regular interval (not the last step's, when it is off it)."""
-    snaps = sorted(f for f in os.listdir(os.path.join(out, "snapshots")) if f.endswith(".vtp"))
+    snaps = snapshot_files(out)
     every = snapshot_step(snaps[1])
     return [n for n in snaps if snapshot_step(n) % every == 0]
 
@@ -193,7 +203,7 @@ def non_affine(out, snaps):
         p, s = read_vtp(os.path.join(out, "snapshots", name))
         q = p - p.mean(0)
         r = np.hypot(*q.T)
-        e = np.sum((r - r0) * r0) / np.sum(r0 * r0)
+        _, drift = radial_drift(r, r0)
         dth = np.angle(np.exp(1j * (np.arctan2(q[:, 1], q[:, 0]) - th0)))
         rot = np.sum(dth * r0 * r0) / np.sum(r0 * r0)
         dpos, dvel, eps = np.zeros(len(p)), np.zeros(len(p)), np.zeros((len(p), 4))
@@ -212,7 +222,7 @@ def non_affine(out, snaps):
             hoop_axis = np.array([-radial_axis[1], radial_axis[0]])
             eps[i] = [radial_axis @ from_pos @ radial_axis, hoop_axis @ from_pos @ hoop_axis,
                       radial_axis @ from_stress @ radial_axis, hoop_axis @ from_stress @ hoop_axis]
-        res[name] = dict(disp=dpos, vel=dvel, radial=r - r0 - e * r0,
+        res[name] = dict(disp=dpos, vel=dvel, radial=drift,
                          azimuthal=np.angle(np.exp(1j * (dth - rot))) * r0, eps=eps)
     return np.rint(r0 / (R / RINGS)).astype(int), res
 

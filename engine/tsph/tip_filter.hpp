@@ -30,6 +30,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "tsph/pair_weights.hpp"
@@ -131,18 +132,21 @@ struct TipFilter {
       lv[std::size_t(ht(k))] = m;
       front.push_back(ht(k));
     }
-    for (int k = m; k > 1; --k) {  // the particles needing D^k read cells of D^{k−1}
+    // The particles needing D^k (the front) read cells of D^{k−1}. Levels are handed out from m
+    // down, so a vertex below k − 1 has none yet, and the particles of earlier fronts have
+    // already given their vertices a level of k − 1 or more: the next front is the new ones.
+    for (int k = m; k > 1; --k) {
       std::vector<int> next;
       for (int i : front)
         for (auto p = off(i); p < off(i + 1); ++p)
           for (int q = 0; q < int(cells.extent(1)); ++q) {
             const int j = cells(nb(p), q);
-            if (lv[std::size_t(j)] < k - 1) {
-              if (lv[std::size_t(j)] == 0) next.push_back(j);
+            if (lv[std::size_t(j)] == 0) {
               lv[std::size_t(j)] = k - 1;
+              next.push_back(j);
             }
           }
-      front.insert(front.end(), next.begin(), next.end());
+      front = std::move(next);
     }
     std::vector<int> h;
     for (std::size_t i = 0; i < n_real; ++i)
