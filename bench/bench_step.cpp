@@ -255,9 +255,10 @@ std::unique_ptr<AnySolver> g_solver;
 struct Knobs {
   tsph::ParticleOrder order = tsph::ParticleOrder::Morton;
   tsph::LoopStrategy strategy;
+  double relaxation = 0;  // time.position_relaxation of the scene (moving particles)
   std::string name() const {
     return std::string(tsph::to_string(order)) + "/" + tsph::to_string(strategy.pairs) + "/" +
-           tsph::to_string(strategy.policy);
+           tsph::to_string(strategy.policy) + (relaxation > 0 ? "/relaxed" : "");
   }
 };
 
@@ -271,14 +272,16 @@ S& solver_for(const std::string& key, int dim, long n, const Knobs& knobs = Knob
     }();
     (void)hooked;
     const Prepared& p = prepared(dim, n, knobs.order);
-    auto box = std::make_unique<SolverBox<S>>(p.scene, p.init, p.dt, knobs.strategy);
+    tsph::Scene scene = p.scene;
+    scene.time.position_relaxation = knobs.relaxation;
+    auto box = std::make_unique<SolverBox<S>>(scene, p.init, p.dt, knobs.strategy);
     box->key = key;
     g_solver = std::move(box);
   }
   return static_cast<SolverBox<S>&>(*g_solver).solver;
 }
 
-enum class Phase { Full, Prescribed, Step1, Step2, Geometry, Weights, CheckFinite };
+enum class Phase { Full, Prescribed, Step1, Step2, Geometry, Weights, CheckFinite, Relax };
 const char* phase_name(Phase p) {
   switch (p) {
     case Phase::Full: return "full_step";
@@ -288,6 +291,7 @@ const char* phase_name(Phase p) {
     case Phase::Geometry: return "geometry";
     case Phase::Weights: return "weights";
     case Phase::CheckFinite: return "check_finite";
+    case Phase::Relax: return "relax";
   }
   return "?";
 }
@@ -336,6 +340,7 @@ Work work_of(Phase phase, double n_real, double n_virt, double pairs_total) {
     case Phase::Weights: return w;
     case Phase::CheckFinite: return f;
     case Phase::Prescribed: return Work{};
+    case Phase::Relax: return Work{};  // no flop model: read particle_steps_per_s
   }
   return Work{};
 }
@@ -367,6 +372,7 @@ void bench(benchmark::State& state, long n, Phase phase, const Knobs& knobs = Kn
       case Phase::Geometry: solver.update_geometry(); break;
       case Phase::Weights: solver.update_weights(); break;
       case Phase::CheckFinite: solver.check_finite(); break;
+      case Phase::Relax: solver.relax_positions(); break;
     }
     Kokkos::fence();
     const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -409,6 +415,23 @@ void add_config(long n) {
                   Phase::Weights, Phase::CheckFinite})
     add<Dim, Scalar, false>(n, p);
   add<Dim, Scalar, true>(n, Phase::Full);
+}
+
+// The position relaxation (time.position_relaxation = 0.01; moving particles), 2D double: its
+// sweep alone and the full step with it, against Step2D/double/moving/full_step/N:<n>:
+//   Relaxed2D/double/moving/<relax|full_step>/N:<n>
+void add_relaxed(long n) {
+  for (Phase phase : {Phase::Relax, Phase::Full}) {
+    const std::string name =
+        std::string("Relaxed2D/double/moving/") + phase_name(phase) + "/N:" + std::to_string(n);
+    Knobs k;
+    k.relaxation = 0.01;
+    auto* b = benchmark::RegisterBenchmark(name.c_str(), [n, phase, k](benchmark::State& st) {
+      bench<2, double, true>(st, n, phase, k);
+    });
+    b->UseManualTime()->Unit(n >= 100000 ? benchmark::kMillisecond : benchmark::kMicrosecond);
+    b->MinTime(n >= 1000000 ? 0.3 : 0.1);
+  }
 }
 
 // The knobs, one at a time from the default (2D, double, fixed particles, full step):
@@ -511,6 +534,7 @@ const bool registered = [] {
     add_config<1, float>(n);
   }
   for (long n : {1000L, 10000L, 100000L, 1000000L}) add_knobs(n);
+  for (long n : {1000L, 10000L, 100000L, 1000000L}) add_relaxed(n);
   for (long n : {1000L, 10000L, 100000L}) add_serial(n);
 #ifdef TSPH_BENCH_REFERENCE
   for (long n : {1000L, 10000L}) add_reference(n);

@@ -52,7 +52,7 @@ target_compile_definitions(unit_solver PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE
 # END solver
 
 # BEGIN solver-tests (owner: solver tests)
-tsph_kokkos_test(unit_kernels test_kernels.cpp)
+tsph_kokkos_test(unit_kernels test_kernels.cpp test_position_relaxation.cpp)
 tsph_kokkos_test(unit_patch test_patch.cpp)
 tsph_kokkos_test(unit_objectivity test_objectivity.cpp)
 

@@ -950,6 +950,25 @@ TEST(SceneErrors, TomlSyntax) {
   }
 }
 
+// time.position_relaxation (scene.hpp): a fraction in [0, 1], only with moving particles.
+TEST(Scene, PositionRelaxation) {
+  EXPECT_EQ(parse_scene(BAR_1D, NAME).time.position_relaxation, 0.0);
+  EXPECT_EQ(parse_scene(replaced(BAR_1D, "end_s = 0.02", "end_s = 0.02\nposition_relaxation = 0.01"),
+                        NAME)
+                .time.position_relaxation,
+            0.01);
+  expect_error(replaced(BAR_1D, "end_s = 0.02", "end_s = 0.02\nposition_relaxation = 1.5"),
+               "time.position_relaxation", "position_relaxation", "must be in [0, 1], got 1.5");
+  expect_error(replaced(BAR_1D, "end_s = 0.02", "end_s = 0.02\nposition_relaxation = -0.1"),
+               "time.position_relaxation", "position_relaxation", "must be in [0, 1]");
+  expect_error(replaced(BAR_1D, "end_s = 0.02", "end_s = 0.02\nposition_relaxation = nan"),
+               "time.position_relaxation", "position_relaxation");
+  expect_error(replaced(replaced(BAR_1D, "effects = [\"moving-particles\"]", "effects = []"),
+                        "end_s = 0.02", "end_s = 0.02\nposition_relaxation = 0.01"),
+               "time.position_relaxation", "position_relaxation",
+               "needs the \"moving-particles\" effect");
+}
+
 TEST(SceneErrors, FileNotFound) {
   try {
     load_scene("no/such/scene.toml");

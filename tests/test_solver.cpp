@@ -276,6 +276,43 @@ Scene field_advection(Scene s) {
 TEST(ReferenceVsParallel, DiskOutwardEdgeMovingJaumannMidpointFieldAdvection) { compare_with_reference<2, E<true, true>>(field_advection(midpoint(disk_scene()))); }
 TEST(ReferenceVsParallel, Plate2DMovingFieldAdvection) { compare_with_reference<2, E<true, false>>(field_advection(plate_scene(tsph::FiChoice::LinearExact))); }
 TEST(ReferenceVsParallel, Bar1DMovingFieldAdvection) { compare_with_reference<1, E<true, false>>(field_advection(bar_scene(tsph::FiChoice::LinearExact))); }
+/// time.position_relaxation (scene.hpp): one sweep after each step's kinematics, at α = 0.5 so
+/// that its part of the motion is far above the comparison's tolerance
+/// (PositionRelaxation.ChangesTheRunFarAboveTheComparisonsTolerance).
+Scene relaxed(Scene s) {
+  s.time.position_relaxation = 0.5;
+  return s;
+}
+TEST(ReferenceVsParallel, Plate2DMovingJaumannRelaxed) { compare_with_reference<2, E<true, true>>(relaxed(plate_scene(tsph::FiChoice::LinearExact))); }
+TEST(ReferenceVsParallel, DiskOutwardEdgeMovingJaumannMidpointFieldAdvectionRelaxed) { compare_with_reference<2, E<true, true>>(relaxed(field_advection(midpoint(disk_scene())))); }
+TEST(ReferenceVsParallel, Bar1DMovingRelaxed) { compare_with_reference<1, E<true, false>>(relaxed(bar_scene(tsph::FiChoice::LinearExact))); }
+
+/// The relaxed runs above differ from the unrelaxed ones by far more than the 1e-12 of the
+/// comparison, so those comparisons do check the sweep.
+TEST(PositionRelaxation, ChangesTheRunFarAboveTheComparisonsTolerance) {
+  auto moved = [](const Scene& scene) {
+    const auto init = tsph::build_initial_state(scene);
+    tsph::Solver<2, double, E<true, true>, Kokkos::Serial> s(scene, init, scene.time.dt);
+    for (int n = 0; n < 50; ++n) s.step();
+    return engine_fields(s);
+  };
+  for (const Scene& base : {plate_scene(tsph::FiChoice::LinearExact), field_advection(midpoint(disk_scene()))}) {
+    Scene plain = base;
+    plain.effects.moving_particles = plain.effects.jaumann = true;
+    plain.particles.order = tsph::ParticleOrder::Layout;
+    const auto a = moved(plain), b = moved(relaxed(plain));
+    double scale = 0, diff = 0;
+    for (int f = 0; f < 2; ++f)
+      for (std::size_t i = 0; i < a[f].size(); ++i) {
+        scale = std::max(scale, std::abs(a[f][i]));
+        diff = std::max(diff, std::abs(a[f][i] - b[f][i]));
+      }
+    std::cout << "[ measured ] position relaxation α = 0.5 over 50 steps: positions moved by "
+              << diff / scale << " of their scale\n";
+    EXPECT_GT(diff, 1e-8 * scale);
+  }
+}
+
 /// The jittered plate clamped on its left side, its other three sides traction_normal = "outward"
 /// edges with a ramped σ_nn: at the clamp's two corners the edge's normal is its own, from its
 /// neighbour on the edge (initial_state.cpp), at the far corners the bisector. The reference finds

@@ -259,7 +259,8 @@ table above (and of stability.md), which the field advection reduces but does no
 At the scene's C = 0.8 the disorder is a steady drift: the same amount every step, in proportion
 to (ΩR/c)², that shrinks under refinement (order {orders_m[0]:.1f}–{orders_m[1]:.1f} in metres). It does
 not accelerate there over four revolutions, but it is growth, so the issue's "no growth of
-particle disorder" is not met; `SpinningDisk.DISABLED_OneRevolution` stays disabled. With
+particle disorder" is not met by the scene as it is. The position relaxation meets it
+(`SpinningDisk.OneRevolutionFullSpecificationWithPositionRelaxation`; disk_rings.md). With
 smaller time steps (rings 5: C ≤ 0.5) the rotating disk is not stable over long runs.
 
 Ring by ring ([disk_rings.md](disk_rings.md), `./tsph study disk-rings`): the drift is the rim

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Where the spinning disk's disorder lives: `./tsph study disk-rings [--out DIR]` (env TSPH_BUILD;
-about 40 s on 2 cores).
+about 2 min on 2 cores).
 
 disk_drift.py measures the disorder as one number (the non-affine D²_min). This study looks at
 the particles ring by ring. It runs cases/stability/spinning_disk.toml at rings = 5 (Δx = 0.2 m)
@@ -33,6 +33,10 @@ rim, the rings inside ring RINGS − 1), from each particle's neighbourhood (the
   compliance applied to Rᵀ σ R (the particle's stress turned back by the same R), both on the
   initial ring's radial and hoop axes, ring means, in 1e-6.
 
+The same two revolutions with time.position_relaxation = ALPHA as well (the engine's sweep that
+removes that fraction of the particles' non-affine displacement after each step), with the same
+measures, against the field advection alone.
+
 Writes DIR (default docs/stability/): disk_rings.csv (one row per run, snapshot and ring) and
 disk_rings.md (its tables, all computed here).
 """
@@ -53,6 +57,7 @@ ENGINE = os.path.join(BUILD, "engine", "tsph-engine")
 SCENE = os.path.join(ROOT, "cases", "stability", "spinning_disk.toml")
 RINGS, OMEGA, R, RHO, NU, E = 5, 10.0, 1.0, 8000.0, 0.3, 210e9  # as in the scene
 REV = 2 * math.pi / OMEGA
+ALPHA = 0.01  # time.position_relaxation of section 6
 
 
 def read_vtp(path):
@@ -245,22 +250,13 @@ def steady(r):
             1e-3 * w * ((3 + NU) * R * R - (1 + 3 * NU) * r * r) / 8)
 
 
-def field_growth(tmp, csv_rows):
-    """Section 5: what still grows with time.advection = "field" (the module docstring's
-    measures). Appends its rows to csv_rows; returns its markdown lines."""
-    field = ["--set", 'time.advection="field"']
-    out = os.path.join(tmp, "field2")
-    dt = run(out, 0.8, 2.0, 8, field)
-    snaps = snapshot_names(out)
-    ring, res = non_affine(out, snaps)
+def growth_table(label, dt, snaps, ring, res, csv_rows):
+    """The two-revolution runs' table per snapshot: D²_min (all, the rim, inside ring RINGS − 1),
+    the rim's separation from ring RINGS − 1, the spreads, the non-affine velocity. Appends its
+    CSV rows (run = label); returns the markdown table's lines and the separations."""
     rim, inner = ring == RINGS, ring < RINGS - 1
     dx = R / RINGS
-    md = ["## What still grows with the field advection\n",
-          "Two revolutions with `time.advection = \"field\"` (rings 5, C = 0.8), a snapshot "
-          "every quarter revolution. D²_min here is this study's (the docstring: neighbours "
-          "within 1.5 Δx, itself included), in Δx; the non-affine velocity in µm/s; the ring "
-          "separation and the spreads in µm:\n",
-          f"| revolutions | D²_min, all | the rim | rings < {RINGS - 1} | ring {RINGS} − ring "
+    md = [f"| revolutions | D²_min, all | the rim | rings < {RINGS - 1} | ring {RINGS} − ring "
           f"{RINGS - 1}, ring means | radial spread in the rim | azimuthal spread in the rim | "
           f"radial spread in ring 1 | non-affine velocity, all | the rim |",
           "|---|---|---|---|---|---|---|---|---|---|"]
@@ -273,7 +269,7 @@ def field_growth(tmp, csv_rows):
         spread = [1e6 * np.std(m["radial"][rim]), 1e6 * np.std(m["azimuthal"][rim]),
                   1e6 * np.std(m["radial"][ring == 1])]
         csv_rows.append(dict(
-            run="two revolutions, C = 0.8, time.advection = field", courant=0.8, step=step,
+            run=label, courant=0.8, step=step,
             revolutions=f"{step * dt / REV:.4f}", disorder_all_dx=f"{rms(m['disp']) / dx:.6g}",
             disorder_rim_dx=f"{rms(m['disp'][rim]) / dx:.6g}",
             disorder_inner_dx=f"{rms(m['disp'][inner]) / dx:.6g}", separation_um=f"{sep:.6g}",
@@ -285,6 +281,68 @@ def field_growth(tmp, csv_rows):
                   f"{rms(m['disp'][rim]) / dx:.3e} | {rms(m['disp'][inner]) / dx:.3e} | "
                   f"{sep:.2f} | {spread[0]:.2f} | {spread[1]:.2f} | {spread[2]:.2f} | "
                   f"{1e6 * rms(m['vel']):.1f} | {1e6 * rms(m['vel'][rim]):.1f} |")
+    return md, seps
+
+
+def strain_spread_table(label, dt, snaps, ring, res, csv_rows):
+    """Every second snapshot's spread over the rings inside RINGS − 1 of the strain from the
+    positions and from the stress. Appends CSV rows; returns the markdown table's lines."""
+    inner = ring < RINGS - 1
+    md = ["| revolutions | ε_rr, positions | ε_rr, stress | ε_θθ, positions | ε_θθ, stress |",
+          "|---|---|---|---|---|"]
+    for name in snaps[2::2]:
+        sd = 1e6 * np.std(res[name]["eps"][inner], 0)
+        step = snapshot_step(name)
+        csv_rows.append(dict(run=f"{label}: strain spread inside ring {RINGS - 1}", courant=0.8,
+                             step=step, revolutions=f"{step * dt / REV:.4f}",
+                             eps_rr_positions=f"{sd[0]:.6g}", eps_rr_stress=f"{sd[2]:.6g}",
+                             eps_tt_positions=f"{sd[1]:.6g}", eps_tt_stress=f"{sd[3]:.6g}"))
+        md.append(f"| {step * dt / REV:.2f} | {sd[0]:.3f} | {sd[2]:.3f} | {sd[1]:.3f} | {sd[3]:.3f} |")
+    return md
+
+
+def ring_strain_table(label, snaps, ring, res, csv_rows):
+    """The last snapshot's ring means of the strain from the positions and from the stress.
+    Appends CSV rows; returns the markdown table's lines and the means inside ring RINGS − 1
+    and over the outer band (rings RINGS − 1 and RINGS)."""
+    last = res[snaps[-1]]
+    md = ["| ring | ε_rr, positions | ε_rr, stress | ε_θθ, positions | ε_θθ, stress |",
+          "|---|---|---|---|---|"]
+    for k in range(0, RINGS + 1):
+        a = 1e6 * last["eps"][ring == k].mean(0)
+        csv_rows.append(dict(run=f"{label}: strain", courant=0.8,
+                             step=snapshot_step(snaps[-1]), revolutions="2.0000",
+                             ring=k, eps_rr_positions=f"{a[0]:.6g}", eps_rr_stress=f"{a[2]:.6g}",
+                             eps_tt_positions=f"{a[1]:.6g}", eps_tt_stress=f"{a[3]:.6g}"))
+        md.append(f"| {k} | {a[0]:.2f} | {a[2]:.2f} | {a[1]:.2f} | {a[3]:.2f} |")
+    return (md, 1e6 * last["eps"][ring < RINGS - 1].mean(0),
+            1e6 * last["eps"][ring >= RINGS - 1].mean(0))
+
+
+def two_revolutions(tmp, name, sets):
+    """Two revolutions at C = 0.8 with `sets`, a snapshot every quarter: dt, the snapshot
+    names, each particle's ring and non_affine's measures."""
+    out = os.path.join(tmp, name)
+    dt = run(out, 0.8, 2.0, 8, sets)
+    snaps = snapshot_names(out)
+    ring, res = non_affine(out, snaps)
+    return dt, snaps, ring, res
+
+
+def field_growth(tmp, csv_rows):
+    """Section 5: what still grows with time.advection = "field" (the module docstring's
+    measures). Appends its rows to csv_rows; returns its markdown lines."""
+    field = ["--set", 'time.advection="field"']
+    label = "two revolutions, C = 0.8, time.advection = field"
+    dt, snaps, ring, res = two_revolutions(tmp, "field2", field)
+    dx = R / RINGS
+    md = ["## What still grows with the field advection\n",
+          "Two revolutions with `time.advection = \"field\"` (rings 5, C = 0.8), a snapshot "
+          "every quarter revolution. D²_min here is this study's (the docstring: neighbours "
+          "within 1.5 Δx, itself included), in Δx; the non-affine velocity in µm/s; the ring "
+          "separation and the spreads in µm:\n"]
+    table, seps = growth_table(label, dt, snaps, ring, res, csv_rows)
+    md += table
     one, last = res[snaps[len(snaps) // 2]], res[snaps[-1]]
     half = res[snaps[len(snaps) // 4]]
     md.append("")
@@ -307,23 +365,12 @@ def field_growth(tmp, csv_rows):
               f"rings inside ring {RINGS - 1}, the spread (standard deviation over the particles) "
               f"of the strain from the positions and from the stress, on the radial and hoop "
               f"axes, in 1e-6:\n")
-    md.append("| revolutions | ε_rr, positions | ε_rr, stress | ε_θθ, positions | ε_θθ, stress |")
-    md.append("|---|---|---|---|---|")
-    for name in snaps[2::2]:
-        sd = 1e6 * np.std(res[name]["eps"][inner], 0)
-        step = snapshot_step(name)
-        csv_rows.append(dict(run="two revolutions, C = 0.8, time.advection = field: strain spread "
-                                 f"inside ring {RINGS - 1}", courant=0.8, step=step,
-                             revolutions=f"{step * dt / REV:.4f}",
-                             eps_rr_positions=f"{sd[0]:.6g}", eps_rr_stress=f"{sd[2]:.6g}",
-                             eps_tt_positions=f"{sd[1]:.6g}", eps_tt_stress=f"{sd[3]:.6g}"))
-        md.append(f"| {step * dt / REV:.2f} | {sd[0]:.3f} | {sd[2]:.3f} | {sd[1]:.3f} | {sd[3]:.3f} |")
+    md += strain_spread_table(label, dt, snaps, ring, res, csv_rows)
     md.append("")
     md.append("The stress's pattern holds; the positions' grows about linearly. The particles move "
               "with the field's value at them, the stress integrates the field's gradient; the reading "
               "here is that the two differ on the field's rough part, so each step moves the particles "
               "relative to one another by a little that no strain rate records.\n")
-
     # The steady non-affine velocity against Ω and C, at the time of one revolution at Ω = 10.
     md.append("The steady non-affine velocity (µm/s, rms over all particles, at the time of one "
               "revolution at Ω = 10 rad/s) and D²_min's growth over the second half of that time "
@@ -359,17 +406,8 @@ def field_growth(tmp, csv_rows):
     md.append("Where the particles and the stress disagree: ring means at the end of the two "
               "revolutions, strain in 1e-6 on the initial radial and hoop axes (ring 0 is the "
               "centre particle):\n")
-    md.append("| ring | ε_rr, positions | ε_rr, stress | ε_θθ, positions | ε_θθ, stress |")
-    md.append("|---|---|---|---|---|")
-    for k in range(0, RINGS + 1):
-        a = 1e6 * last["eps"][ring == k].mean(0)
-        csv_rows.append(dict(run="two revolutions, C = 0.8, time.advection = field: strain",
-                             courant=0.8, step=snapshot_step(snaps[-1]), revolutions="2.0000",
-                             ring=k, eps_rr_positions=f"{a[0]:.6g}", eps_rr_stress=f"{a[2]:.6g}",
-                             eps_tt_positions=f"{a[1]:.6g}", eps_tt_stress=f"{a[3]:.6g}"))
-        md.append(f"| {k} | {a[0]:.2f} | {a[2]:.2f} | {a[1]:.2f} | {a[3]:.2f} |")
-    inside = 1e6 * last["eps"][inner].mean(0)
-    band = 1e6 * last["eps"][ring >= RINGS - 1].mean(0)
+    table, inside, band = ring_strain_table(label, snaps, ring, res, csv_rows)
+    md += table
     md.append("")
     md.append(f"Inside ring {RINGS - 1} the two agree to a fraction of a microstrain on the mean "
               f"(ε_rr {inside[0]:.2f} against {inside[2]:.2f}, ε_θθ {inside[1]:.2f} against "
@@ -377,6 +415,52 @@ def field_growth(tmp, csv_rows):
               f"positions are stretched radially by {band[0]:.1f} against {band[2]:.2f} from the "
               f"stress, and by {band[1]:.2f} against {band[3]:.2f} around: the two sets "
               f"disagree at the free rim.\n")
+    return md, (snaps, ring, res)
+
+
+def relaxation_growth(tmp, csv_rows, field):
+    """Section 6: the same two revolutions with time.position_relaxation = ALPHA as well, against
+    the field advection alone (field: field_growth's snapshots, rings and measures). Appends its
+    rows to csv_rows; returns its markdown lines."""
+    sets = ["--set", 'time.advection="field"', "--set", f"time.position_relaxation={ALPHA}"]
+    label = f"two revolutions, C = 0.8, time.advection = field, time.position_relaxation = {ALPHA}"
+    dt, snaps, ring, res = two_revolutions(tmp, "relaxed2", sets)
+    f_snaps, _, f_res = field
+    dx = R / RINGS
+    rim = ring == RINGS
+    md = [f"## With the position relaxation (`time.position_relaxation = {ALPHA}`)\n",
+          f"The same two revolutions, with `time.position_relaxation = {ALPHA}` as well "
+          f"(engine/tsph/position_relaxation.hpp: after each step, one sweep that removes the "
+          f"fraction {ALPHA} of the particles' non-affine displacement over their cells, leaving "
+          f"affine motion alone). The same measures and units as above:\n"]
+    table, seps = growth_table(label, dt, snaps, ring, res, csv_rows)
+    md += table
+    quarter, last = res[snaps[1]], res[snaps[-1]]
+    f_quarter, f_last = f_res[f_snaps[1]], f_res[f_snaps[-1]]
+    md.append("")
+    md.append(f"D²_min no longer grows: {rms(quarter['disp']) / dx:.3e} Δx after a quarter "
+              f"revolution and {rms(last['disp']) / dx:.3e} after two, against "
+              f"{rms(f_quarter['disp']) / dx:.3e} and {rms(f_last['disp']) / dx:.3e} with the "
+              f"field advection alone ({rms(f_last['disp']) / rms(last['disp']):.0f} × less at "
+              f"the end). The rim's radial spread is {1e6 * np.std(quarter['radial'][rim]):.2f} "
+              f"and {1e6 * np.std(last['radial'][rim]):.2f} µm (field alone: "
+              f"{1e6 * np.std(f_quarter['radial'][rim]):.2f} and "
+              f"{1e6 * np.std(f_last['radial'][rim]):.2f}). The non-affine velocity is the same "
+              f"pattern as before ({1e6 * rms(last['vel']):.1f} against "
+              f"{1e6 * rms(f_last['vel']):.1f} µm/s at the end): the sweep moves the particles, "
+              f"not their velocities, and takes out each step what that velocity put in.\n")
+    md.append(f"The spread of the strain over the rings inside ring {RINGS - 1}, from the "
+              f"positions and from the stress, in 1e-6:\n")
+    md += strain_spread_table(label, dt, snaps, ring, res, csv_rows)
+    md.append("")
+    md.append("Ring means of the strain at the end of the two revolutions, in 1e-6:\n")
+    table, inside, band = ring_strain_table(label, snaps, ring, res, csv_rows)
+    md += table
+    md.append("")
+    md.append(f"Inside ring {RINGS - 1}: ε_rr {inside[0]:.2f} from the positions against "
+              f"{inside[2]:.2f} from the stress, ε_θθ {inside[1]:.2f} against {inside[3]:.2f}; "
+              f"over the outer band: ε_rr {band[0]:.2f} against {band[2]:.2f}, ε_θθ "
+              f"{band[1]:.2f} against {band[3]:.2f}.\n")
     return md
 
 
@@ -579,7 +663,11 @@ def main():
               f"effect of the loaded, rotating body.\n")
 
     # 5. What still grows with the field advection.
-    md += field_growth(tmp, csv_rows)
+    field_md, field = field_growth(tmp, csv_rows)
+    md += field_md
+
+    # 6. The same with the position relaxation.
+    md += relaxation_growth(tmp, csv_rows, field)
 
     with open(os.path.join(args.out, "disk_rings.csv"), "w", newline="") as f:
         names = list(dict.fromkeys(k for row in csv_rows for k in row))  # every run's columns

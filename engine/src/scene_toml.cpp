@@ -539,7 +539,7 @@ KernelOptions parse_kernel(const TableReader& root) {
 }
 
 TimeOptions parse_time(const TableReader& root) {
-  const TableReader r(root.context(), root.subtable("time"), "time", {"courant", "dt_s", "end_s", "step2_geometry", "advection"});
+  const TableReader r(root.context(), root.subtable("time"), "time", {"courant", "dt_s", "end_s", "step2_geometry", "advection", "position_relaxation"});
   TimeOptions t;
   if (r.has("courant") == r.has("dt_s"))
     r.fail(r.has("dt_s") ? "dt_s" : "courant",
@@ -565,6 +565,11 @@ TimeOptions parse_time(const TableReader& root) {
     if (a != "trapezoid" && a != "field")
       r.fail("advection", "must be \"trapezoid\" or \"field\", got " + quoted(a));
     t.field_advection = a == "field";
+  }
+  if (r.has("position_relaxation")) {
+    t.position_relaxation = r.number("position_relaxation");
+    if (!(t.position_relaxation >= 0 && t.position_relaxation <= 1))
+      r.fail("position_relaxation", "must be in [0, 1], got " + fmt(t.position_relaxation));
   }
   return t;
 }
@@ -1115,6 +1120,12 @@ Scene parse_document(const toml::table& doc, const std::string& name) {
   s.particles = parse_particles(root, s.material);
   s.kernel = parse_kernel(root);
   s.time = parse_time(root);
+  if (s.time.position_relaxation > 0 && !s.effects.moving_particles) {
+    const toml::table& tt = root.subtable("time");
+    root.context().fail(tt.get("position_relaxation"), "time.position_relaxation",
+                        "moves the particles, so it needs the \"moving-particles\" effect; "
+                        "add it to effects or remove the key");
+  }
   check_derived(root, s);
   s.initial = parse_initial(root, s.dim());
   s.boundaries = parse_boundaries(root, s.dim());

@@ -71,6 +71,17 @@
 //                                             carry, which "trapezoid" integrates into the
 //                                             positions: a spinning disk's rim drifts outward
 //                                             with it (docs/stability/disk_rings.md)
+//   position_relaxation = 0.01                [0] α in [0, 1], moving particles only; not in
+//                                             method.md: after each step, one sweep that moves
+//                                             each real particle by α times the mean over its
+//                                             cell neighbours of x_j − x_i − ½(F_i + F_j)(X_j −
+//                                             X_i), F the best affine map of the neighbours from
+//                                             the initial layout X = x − u: the fraction α of the
+//                                             non-affine displacement goes, affine motion stays
+//                                             (engine/tsph/position_relaxation.hpp). For a drift
+//                                             of the arrangement that no strain records (a
+//                                             spinning disk's, docs/stability/disk_rings.md);
+//                                             velocities and stresses are not touched
 //
 //   [initial]                                 [all zero] initial fields, each a spatial function:
 //   velocity_x = 0.0 | velocity_y | stress_xx | stress_yy | stress_xy
@@ -284,6 +295,7 @@ struct TimeOptions {
   double end = 0;      // s
   bool midpoint_geometry = false;  // step2_geometry = "midpoint"
   bool field_advection = false;    // advection = "field"
+  double position_relaxation = 0;  // α in [0, 1]: the non-affine fraction removed per step
 };
 
 /// Time function of a prescribed value (method.md §5).

@@ -22,6 +22,7 @@
 #include "tsph/pair_sources.hpp"
 #include "tsph/pair_weights.hpp"
 #include "tsph/particle_set.hpp"
+#include "tsph/position_relaxation.hpp"
 #include "tsph/scene.hpp"
 #include "tsph/taylor_step.hpp"
 #include "tsph/tip_filter.hpp"
@@ -109,6 +110,7 @@ class Solver {
     update_geometry();
     update_weights();
     plan_tip_filter(scene, init);
+    relax_.alpha = Scalar(scene.time.position_relaxation);
   }
 
   // ---- state ------------------------------------------------------------------------------
@@ -142,6 +144,7 @@ class Solver {
     step2();
     filter_tip();
     if constexpr (Effects::moving_particles) {
+      relax_positions();
       update_geometry();
       update_weights();
     }
@@ -917,6 +920,14 @@ class Solver {
     tip_filter_.apply(exec_, real_.velocities(), real_.stresses(), cells_, to_real_);
   }
 
+  /// time.position_relaxation = α > 0 (moving particles): one sweep that removes the fraction α
+  /// of the real particles' non-affine displacement (engine/tsph/position_relaxation.hpp).
+  void relax_positions() {
+    if (!relax_.enabled()) return;
+    relax_.apply(exec_, real_.positions(), disp_, cells_, incident_offsets_, incident_,
+                 real_.group(), mask_);
+  }
+
   /// Step 1: real at tⁿ → virtual at t^{n+½} (method.md §4).
   void step1() {
     const auto rv = real_.velocities();
@@ -1115,6 +1126,7 @@ class Solver {
   Kokkos::View<int*, Mem> real_face_, real_crack_, virtual_face_, virtual_crack_;
   PairWeights<Dim, Scalar, Mem> to_virtual_, to_real_;
   TipFilter<Dim, Scalar, Mem> tip_filter_;
+  PositionRelaxation<Dim, Scalar, Mem> relax_;  // time.position_relaxation
   std::vector<int> tip_faces_particle_, tip_faces_zero_, tip_face_cells_;
   std::vector<std::array<double, 2>> tip_faces_ahead_;
   std::vector<double> tip_faces_x0_, tip_faces_y0_;

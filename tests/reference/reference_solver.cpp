@@ -26,6 +26,11 @@
 //   mapped to the positions at t^{n+½}, L ← L F⁻¹, ∇σ_c ← F⁻ᵀ ∇σ_c, F = I + ½Δt L.
 // - time.advection = "field": u (and x) advance by Δt v̄, v̄ = the step-2 value of the virtual
 //   velocities at the particle after the prescribed components at t^{n+½} replaced it.
+// - time.position_relaxation = α (moving particles): after the kinematics, every particle's
+//   neighbours are the other corners of its cells (an edge of two cells listed twice), its fit
+//   F_i = (Σ d Dᵀ)(Σ D Dᵀ)⁻¹ (d = x_j − x_i, D = the same at u = 0; none where det(Σ D Dᵀ)
+//   ≤ 1e-12 tr²), and x_i, u_i gain α mean_j [w_i (d − F_i D) + w_j (d − F_j D)], w = ½ where
+//   the fit exists, 0 where not; no shift along a prescribed velocity component.
 // - The mesh is kept as given (no re-triangulation); an inverted or degenerate cell throws.
 #include "reference/reference_solver.hpp"
 
@@ -337,6 +342,51 @@ RefState initial_state(const Scene& scene, const std::vector<std::array<double, 
   return s;
 }
 
+/// time.position_relaxation: one sweep of x_i, u_i += α mean_j [½(d − F_i D) + ½(d − F_j D)].
+static void relax_positions(int dim, double alpha, const std::vector<std::vector<int>>& nb,
+                            const std::vector<Prescription>& pre, RefState& st) {
+  const int N = int(st.x.size());
+  auto vec = [&](int i, int j, bool initial) {  // d (current) or D (initial), zero past dim
+    Vec v = Vec::Zero();
+    for (int c = 0; c < dim; ++c)
+      v(c) = st.x[j][c] - st.x[i][c] - (initial ? st.u[j][c] - st.u[i][c] : 0.0);
+    return v;
+  };
+  std::vector<Mat> F(N, Mat::Zero());
+  std::vector<bool> ok(N, false);
+  for (int i = 0; i < N; ++i) {
+    Mat A = Mat::Zero(), B = Mat::Zero();
+    for (int j : nb[i]) {
+      A += vec(i, j, true) * vec(i, j, true).transpose();
+      B += vec(i, j, false) * vec(i, j, true).transpose();
+    }
+    if (dim == 1) {
+      ok[i] = A(0, 0) > 0;
+      if (ok[i]) F[i](0, 0) = B(0, 0) / A(0, 0);
+    } else {
+      ok[i] = A.determinant() > 1e-12 * A.trace() * A.trace();
+      if (ok[i]) F[i] = B * A.inverse();
+    }
+  }
+  std::vector<Vec> shift(N, Vec::Zero());
+  for (int i = 0; i < N; ++i) {
+    if (nb[i].empty()) continue;
+    for (int j : nb[i]) {
+      const Vec d = vec(i, j, false), D = vec(i, j, true);
+      if (ok[i]) shift[i] += 0.5 * (d - F[i] * D);
+      if (ok[j]) shift[i] += 0.5 * (d - F[j] * D);
+    }
+    shift[i] *= alpha / double(nb[i].size());
+    for (int c = 0; c < dim; ++c)
+      if (pre[i].f[int(Component::VelocityX) + c]) shift[i](c) = 0;
+  }
+  for (int i = 0; i < N; ++i)
+    for (int c = 0; c < dim; ++c) {
+      st.x[i][c] += shift[i](c);
+      st.u[i][c] += shift[i](c);
+    }
+}
+
 RefState run_reference(const Scene& scene, const RefState& initial, const RefMesh& mesh,
                        double dt, int steps) {
   const int dim = scene.dim();
@@ -462,6 +512,13 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
       }
     }
   }
+
+  // Each particle's cell neighbours, in the order of its cells (for the position relaxation).
+  std::vector<std::vector<int>> neighbours(N);
+  for (const auto& c : mesh.cells)
+    for (int q = 0; q < nverts; ++q)
+      for (int r = 0; r < nverts; ++r)
+        if (r != q) neighbours[c[q]].push_back(c[r]);
 
   for (int step = 0; step < steps; ++step) {
     const double t_half = t0 + (step + 0.5) * dt;
@@ -601,6 +658,8 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
       st.v[i] = vnew[i];
       st.sigma[i] = snew[i];
     }
+    if (moving && scene.time.position_relaxation > 0)
+      relax_positions(dim, scene.time.position_relaxation, neighbours, pre, st);
     st.t = t_new;
   }
   if (moving && steps > 0) st.volume = cell_geometry(dim, mesh, st.x).real_volume;
