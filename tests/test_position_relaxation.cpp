@@ -67,6 +67,16 @@ Layout<1> line(int n, double h, double g) {
   return L;
 }
 
+/// L with every current coordinate moved by a random ±1e-3 (seed `seed`).
+template <int Dim>
+Layout<Dim> jittered(Layout<Dim> L, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> noise(-1e-3, 1e-3);
+  for (auto& p : L.x)
+    for (double& c : p) c += noise(rng);
+  return L;
+}
+
 /// Φ = Σ_i Σ_j |d_ij − F_i D_ij|² over cell neighbours (D²_min summed), on the host.
 template <int Dim>
 double phi(const Layout<Dim>& L) {
@@ -240,11 +250,7 @@ TYPED_TEST(PositionRelaxation, ParticleScaleNoiseIsRemoved) {
 }
 
 TYPED_TEST(PositionRelaxation, PrescribedVelocityHoldsItsCoordinate) {
-  Layout<2> L = lattice(9, 0.1);
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> noise(-1e-3, 1e-3);
-  for (auto& p : L.x)
-    for (double& c : p) c += noise(rng);
+  Layout<2> L = jittered(lattice(9, 0.1), 3);
   L.mask = {1 << int(tsph::Component::VelocityX)};
   for (std::size_t i = 0; i < L.X.size(); ++i)
     if (i % L.n == 0) L.group[i] = 0;  // the left column: velocity_x prescribed
@@ -260,11 +266,7 @@ TYPED_TEST(PositionRelaxation, PrescribedVelocityHoldsItsCoordinate) {
 
 #ifdef KOKKOS_ENABLE_OPENMP
 TEST(PositionRelaxationBits, OpenMPGivesSerialsBits) {
-  Layout<2> L = lattice(15, 0.1);
-  std::mt19937 rng(11);
-  std::uniform_real_distribution<double> noise(-1e-3, 1e-3);
-  for (auto& p : L.x)
-    for (double& c : p) c += noise(rng);
+  const Layout<2> L = jittered(lattice(15, 0.1), 11);
   const Layout<2> a = relax<Kokkos::Serial>(L, 0.3, 5), b = relax<Kokkos::OpenMP>(L, 0.3, 5);
   EXPECT_EQ(0, std::memcmp(a.x.data(), b.x.data(), a.x.size() * sizeof(a.x[0])));
 }

@@ -957,12 +957,11 @@ TEST(Scene, PositionRelaxation) {
                         NAME)
                 .time.position_relaxation,
             0.01);
-  expect_error(replaced(BAR_1D, "end_s = 0.02", "end_s = 0.02\nposition_relaxation = 1.5"),
-               "time.position_relaxation", "position_relaxation", "must be in [0, 1], got 1.5");
-  expect_error(replaced(BAR_1D, "end_s = 0.02", "end_s = 0.02\nposition_relaxation = -0.1"),
-               "time.position_relaxation", "position_relaxation", "must be in [0, 1]");
-  expect_error(replaced(BAR_1D, "end_s = 0.02", "end_s = 0.02\nposition_relaxation = nan"),
-               "time.position_relaxation", "position_relaxation");
+  for (const auto& [bad, says] : std::vector<std::pair<std::string, std::string>>{
+           {"1.5", "must be in [0, 1], got 1.5"}, {"-0.1", "must be in [0, 1], got -0.1"},
+           {"nan", "must be a finite number, got nan"}, {"inf", "must be a finite number"}})
+    expect_error(replaced(BAR_1D, "end_s = 0.02", "end_s = 0.02\nposition_relaxation = " + bad),
+                 "time.position_relaxation", "position_relaxation", says);
   expect_error(replaced(replaced(BAR_1D, "effects = [\"moving-particles\"]", "effects = []"),
                         "end_s = 0.02", "end_s = 0.02\nposition_relaxation = 0.01"),
                "time.position_relaxation", "position_relaxation",

@@ -18,10 +18,30 @@
 
 namespace tsph {
 
+/// Calls visit(j, D, d) for each cell neighbour j of real particle i (the other corners of i's
+/// cells, in the order of its cells; an edge of two cells twice), with the vectors from i to j,
+/// initial (D, from X = x − u) and current (d). A function, not a lambda: nvcc's extended
+/// lambdas may not be generic.
+template <int Dim, class Scalar, class Fields, class Cells, class Index, class Visit>
+KOKKOS_INLINE_FUNCTION void for_cell_neighbours(const int i, const Fields& x, const Fields& u,
+                                                const Cells& cells, const Index& io,
+                                                const Index& inc, Visit&& visit) {
+  for (int k = io(i); k < io(i + 1); ++k)
+    for (int q = 0; q < Dim + 1; ++q) {
+      const int j = cells(inc(k), q);
+      if (j == i) continue;
+      Scalar D[Dim], d[Dim];
+      for (int c = 0; c < Dim; ++c) {
+        d[c] = x[c](j) - x[c](i);
+        D[c] = d[c] - (u[c](j) - u[c](i));
+      }
+      visit(j, D, d);
+    }
+}
+
 template <int Dim, class Scalar, class Mem>
 struct PositionRelaxation {
   using Field = Kokkos::View<Scalar*, Mem>;
-  static constexpr int CORNERS = Dim + 1;
   Scalar alpha = 0;                                   // 0: off (no storage, no work)
   Kokkos::View<Scalar* [Dim * Dim + 1], Mem> fit;     // F_i row by row, then 1 (fit) or 0
   Kokkos::View<Scalar* [Dim], Mem> shift;
@@ -45,29 +65,16 @@ struct PositionRelaxation {
     const auto f = fit;
     const auto s = shift;
     const Scalar a = alpha;
-    // The vectors from i to j, initial (D) and current (d).
-    const auto vectors = KOKKOS_LAMBDA(const int i, const int j, Scalar(&D)[Dim],
-                                       Scalar(&d)[Dim]) {
-      for (int k = 0; k < Dim; ++k) {
-        d[k] = x[k](j) - x[k](i);
-        D[k] = d[k] - (u[k](j) - u[k](i));
-      }
-    };
     Kokkos::parallel_for(
         "tsph::relax::fit", Kokkos::RangePolicy<ExecSpace>(exec, 0, n), KOKKOS_LAMBDA(const int i) {
           Scalar A[Dim][Dim] = {}, B[Dim][Dim] = {}, F[Dim][Dim] = {};
-          for (int k = io(i); k < io(i + 1); ++k)
-            for (int q = 0; q < CORNERS; ++q) {
-              const int j = cells(inc(k), q);
-              if (j == i) continue;
-              Scalar D[Dim], d[Dim];
-              vectors(i, j, D, d);
-              for (int p = 0; p < Dim; ++p)
-                for (int r = 0; r < Dim; ++r) {
-                  A[p][r] += D[p] * D[r];
-                  B[p][r] += d[p] * D[r];
-                }
-            }
+          for_cell_neighbours<Dim, Scalar>(i, x, u, cells, io, inc, [&](int, const Scalar(&D)[Dim], const Scalar(&d)[Dim]) {
+            for (int p = 0; p < Dim; ++p)
+              for (int r = 0; r < Dim; ++r) {
+                A[p][r] += D[p] * D[r];
+                B[p][r] += d[p] * D[r];
+              }
+          });
           const bool ok = affine_fit<Dim, Scalar>(A, B, F);
           for (int p = 0; p < Dim; ++p)
             for (int r = 0; r < Dim; ++r) f(i, p * Dim + r) = F[p][r];
@@ -77,24 +84,19 @@ struct PositionRelaxation {
         "tsph::relax::shift", Kokkos::RangePolicy<ExecSpace>(exec, 0, n), KOKKOS_LAMBDA(const int i) {
           Scalar sum[Dim] = {};
           int count = 0;
-          for (int k = io(i); k < io(i + 1); ++k)
-            for (int q = 0; q < CORNERS; ++q) {
-              const int j = cells(inc(k), q);
-              if (j == i) continue;
-              Scalar D[Dim], d[Dim];
-              vectors(i, j, D, d);
-              Scalar Fi[Dim][Dim], Fj[Dim][Dim];
-              for (int p = 0; p < Dim; ++p)
-                for (int r = 0; r < Dim; ++r) {
-                  Fi[p][r] = f(i, p * Dim + r);
-                  Fj[p][r] = f(j, p * Dim + r);
-                }
-              Scalar r_ij[Dim];
-              edge_residual<Dim, Scalar>(d, D, Fi, f(i, Dim * Dim) > 0, Fj, f(j, Dim * Dim) > 0,
-                                         r_ij);
-              for (int p = 0; p < Dim; ++p) sum[p] += r_ij[p];
-              ++count;
-            }
+          for_cell_neighbours<Dim, Scalar>(i, x, u, cells, io, inc, [&](int j, const Scalar(&D)[Dim], const Scalar(&d)[Dim]) {
+            Scalar Fi[Dim][Dim], Fj[Dim][Dim];
+            for (int p = 0; p < Dim; ++p)
+              for (int r = 0; r < Dim; ++r) {
+                Fi[p][r] = f(i, p * Dim + r);
+                Fj[p][r] = f(j, p * Dim + r);
+              }
+            Scalar r_ij[Dim];
+            edge_residual<Dim, Scalar>(d, D, Fi, f(i, Dim * Dim) > 0, Fj, f(j, Dim * Dim) > 0,
+                                       r_ij);
+            for (int p = 0; p < Dim; ++p) sum[p] += r_ij[p];
+            ++count;
+          });
           const int combo = grp(i);
           const int m = combo >= 0 ? mask(combo) : 0;
           for (int p = 0; p < Dim; ++p) {
