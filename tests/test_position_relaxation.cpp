@@ -28,8 +28,8 @@ struct Layout {
   std::vector<std::array<int, 3>> cells;
   std::vector<int> group;
   std::vector<int> mask;
-  int n = 0;       // per axis
-  double h = 0;    // spacing
+  int n = 0;     // per axis
+  double h = 0;  // spacing
 };
 
 /// n × n lattice of spacing h, every square split along its rising diagonal: each interior
@@ -169,7 +169,8 @@ Layout<Dim> relax(Layout<Dim> L, double alpha, int sweeps) {
 }
 
 template <int Dim>
-double max_shift(const Layout<Dim>& a, const Layout<Dim>& b, const std::vector<bool>* only = nullptr) {
+double max_shift(const Layout<Dim>& a, const Layout<Dim>& b,
+                 const std::vector<bool>* only = nullptr) {
   double m = 0;
   for (std::size_t i = 0; i < a.x.size(); ++i) {
     if (only && !(*only)[i]) continue;
@@ -185,9 +186,11 @@ TYPED_TEST_SUITE(PositionRelaxation, tsph::testing::Backends, tsph::testing::Bac
 TYPED_TEST(PositionRelaxation, AffineMapsAreLeftAlone) {
   Layout<2> L = lattice(9, 0.1);
   const double c = std::cos(0.7), s = std::sin(0.7);
-  const double G[2][2] = {{1.1 * c - 0.3 * s, 0.2 * c - 0.9 * s}, {1.1 * s + 0.3 * c, 0.2 * s + 0.9 * c}};
+  const double G[2][2] = {{1.1 * c - 0.3 * s, 0.2 * c - 0.9 * s},
+                          {1.1 * s + 0.3 * c, 0.2 * s + 0.9 * c}};
   for (std::size_t i = 0; i < L.X.size(); ++i)
-    for (int a = 0; a < 2; ++a) L.x[i][a] = 0.37 * (a + 1) + G[a][0] * L.X[i][0] + G[a][1] * L.X[i][1];
+    for (int a = 0; a < 2; ++a)
+      L.x[i][a] = 0.37 * (a + 1) + G[a][0] * L.X[i][0] + G[a][1] * L.X[i][1];
   const Layout<2> R = relax<TypeParam>(L, 1.0, 1);
   EXPECT_LT(max_shift(L, R), 1e-14);
   Layout<1> l = line(12, 0.1, 0.5);  // graded
@@ -214,8 +217,8 @@ TYPED_TEST(PositionRelaxation, QuadraticDisplacementIsLeftAloneOnSymmetricNeighb
   std::vector<bool> edge(interior.size());
   for (std::size_t i = 0; i < edge.size(); ++i) edge[i] = !interior[i];
   const double inside = max_shift(L, R, &interior), outside = max_shift(L, R, &edge);
-  std::cout << "[ measured ] quadratic displacement, one sweep at α = 1: largest shift "
-            << inside << " m inside, " << outside << " m at the edge\n";
+  std::cout << "[ measured ] quadratic displacement, one sweep at α = 1: largest shift " << inside
+            << " m inside, " << outside << " m at the edge\n";
   EXPECT_LT(inside, 1e-15);
   EXPECT_GT(outside, 1e-6);  // where a neighbourhood is one-sided the sweep does act
   // 1D, uniform spacing: u = ½ k X².

@@ -1,7 +1,7 @@
 #pragma once
 // Position relaxation (scene key time.position_relaxation = α; not part of method.md): after
 // step 2 has moved the real particles, one damped Jacobi sweep removes the fraction α of their
-// non-affine displacement over the cells (kernels/tsph/position_relaxation.hpp has the
+// non-affine displacement over the cells (kernels/tsph/position_relaxation_kernel.hpp has the
 // formula). Why: with moving particles the particles are advanced by a velocity value while the
 // stress integrates a velocity gradient; the two differ on the velocity's particle-scale rough
 // part, so the arrangement drifts by a little each step that no strain records and no force
@@ -42,8 +42,8 @@ KOKKOS_INLINE_FUNCTION void for_cell_neighbours(const int i, const Fields& x, co
 template <int Dim, class Scalar, class Mem>
 struct PositionRelaxation {
   using Field = Kokkos::View<Scalar*, Mem>;
-  Scalar alpha = 0;                                   // 0: off (no storage, no work)
-  Kokkos::View<Scalar* [Dim * Dim + 1], Mem> fit;     // F_i row by row, then 1 (fit) or 0
+  Scalar alpha = 0;                                 // 0: off (no storage, no work)
+  Kokkos::View<Scalar * [Dim * Dim + 1], Mem> fit;  // F_i row by row, then 1 (fit) or 0
   Kokkos::View<Scalar* [Dim], Mem> shift;
 
   bool enabled() const { return alpha > 0; }
@@ -59,7 +59,7 @@ struct PositionRelaxation {
              const Kokkos::View<int*, Mem>& grp, const Kokkos::View<int*, Mem>& mask) {
     const int n = int(x[0].extent(0));
     if (int(fit.extent(0)) != n) {
-      fit = Kokkos::View<Scalar* [Dim * Dim + 1], Mem>("tsph::relax::fit", n);
+      fit = Kokkos::View<Scalar * [Dim * Dim + 1], Mem>("tsph::relax::fit", n);
       shift = Kokkos::View<Scalar* [Dim], Mem>("tsph::relax::shift", n);
     }
     const auto f = fit;
@@ -68,35 +68,36 @@ struct PositionRelaxation {
     Kokkos::parallel_for(
         "tsph::relax::fit", Kokkos::RangePolicy<ExecSpace>(exec, 0, n), KOKKOS_LAMBDA(const int i) {
           Scalar A[Dim][Dim] = {}, B[Dim][Dim] = {}, F[Dim][Dim] = {};
-          for_cell_neighbours<Dim, Scalar>(i, x, u, cells, io, inc, [&](int, const Scalar(&D)[Dim], const Scalar(&d)[Dim]) {
+          const auto add = [&](int, const Scalar(&D)[Dim], const Scalar(&d)[Dim]) {
             for (int p = 0; p < Dim; ++p)
               for (int r = 0; r < Dim; ++r) {
                 A[p][r] += D[p] * D[r];
                 B[p][r] += d[p] * D[r];
               }
-          });
+          };
+          for_cell_neighbours<Dim, Scalar>(i, x, u, cells, io, inc, add);
           const bool ok = affine_fit<Dim, Scalar>(A, B, F);
           for (int p = 0; p < Dim; ++p)
             for (int r = 0; r < Dim; ++r) f(i, p * Dim + r) = F[p][r];
           f(i, Dim * Dim) = ok ? Scalar(1) : Scalar(0);
         });
     Kokkos::parallel_for(
-        "tsph::relax::shift", Kokkos::RangePolicy<ExecSpace>(exec, 0, n), KOKKOS_LAMBDA(const int i) {
-          Scalar sum[Dim] = {};
+        "tsph::relax::shift", Kokkos::RangePolicy<ExecSpace>(exec, 0, n),
+        KOKKOS_LAMBDA(const int i) {
+          Scalar sum[Dim] = {}, Fi[Dim][Dim];
+          for (int p = 0; p < Dim; ++p)
+            for (int r = 0; r < Dim; ++r) Fi[p][r] = f(i, p * Dim + r);
+          const bool ok_i = f(i, Dim * Dim) > 0;
           int count = 0;
-          for_cell_neighbours<Dim, Scalar>(i, x, u, cells, io, inc, [&](int j, const Scalar(&D)[Dim], const Scalar(&d)[Dim]) {
-            Scalar Fi[Dim][Dim], Fj[Dim][Dim];
+          const auto add = [&](int j, const Scalar(&D)[Dim], const Scalar(&d)[Dim]) {
+            Scalar Fj[Dim][Dim], r_ij[Dim];
             for (int p = 0; p < Dim; ++p)
-              for (int r = 0; r < Dim; ++r) {
-                Fi[p][r] = f(i, p * Dim + r);
-                Fj[p][r] = f(j, p * Dim + r);
-              }
-            Scalar r_ij[Dim];
-            edge_residual<Dim, Scalar>(d, D, Fi, f(i, Dim * Dim) > 0, Fj, f(j, Dim * Dim) > 0,
-                                       r_ij);
+              for (int r = 0; r < Dim; ++r) Fj[p][r] = f(j, p * Dim + r);
+            edge_residual<Dim, Scalar>(d, D, Fi, ok_i, Fj, f(j, Dim * Dim) > 0, r_ij);
             for (int p = 0; p < Dim; ++p) sum[p] += r_ij[p];
             ++count;
-          });
+          };
+          for_cell_neighbours<Dim, Scalar>(i, x, u, cells, io, inc, add);
           const int combo = grp(i);
           const int m = combo >= 0 ? mask(combo) : 0;
           for (int p = 0; p < Dim; ++p) {
@@ -105,7 +106,8 @@ struct PositionRelaxation {
           }
         });
     Kokkos::parallel_for(
-        "tsph::relax::apply", Kokkos::RangePolicy<ExecSpace>(exec, 0, n), KOKKOS_LAMBDA(const int i) {
+        "tsph::relax::apply", Kokkos::RangePolicy<ExecSpace>(exec, 0, n),
+        KOKKOS_LAMBDA(const int i) {
           for (int p = 0; p < Dim; ++p) {
             x[p](i) += s(i, p);
             u[p](i) += s(i, p);
