@@ -12,12 +12,13 @@ add_library(tsph_host STATIC
   src/sif.cpp
   src/checkpoint.cpp
   src/stability.cpp
+  src/run_folder.cpp
 )
 add_library(tsph::host ALIAS tsph_host)
 target_include_directories(tsph_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tsph_host PUBLIC tsph::options
                                 PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
-                                        CGAL::CGAL)
+                                        CGAL::CGAL ZLIB::ZLIB)
 
 # The engine: particle sets, neighbour search, time loop (Kokkos).
 add_library(tsph_engine STATIC

@@ -78,6 +78,13 @@ add_test(NAME output.vtk_readback_run
 set_tests_properties(output.vtk_readback_run PROPERTIES FIXTURES_REQUIRED cases_output)
 # END solver-tests
 
+# The run folder's contract (docs/run_folder.md): reuse and locks, FIFOs and stdin, signals,
+# what a resume accepts, damaged checkpoints, energy.csv's bits on 1 and 2 threads.
+add_test(NAME cli.run_folder
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_run_folder.sh $<TARGET_FILE:tsph_cli>
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.run_folder PROPERTIES TIMEOUT 900)
+
 # Checkpoints: SIGKILL a run at a random moment, resume it, compare with an uninterrupted run.
 add_test(NAME cli.checkpoint_resume
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/checkpoint_resume.sh $<TARGET_FILE:tsph_cli>
@@ -192,10 +199,31 @@ if(TSPH_FUZZ_CXX AND TSPH_FUZZ_WORKS)
   set_tests_properties(fuzz.scene PROPERTIES
     ENVIRONMENT "FUZZ_SCENE=${CMAKE_CURRENT_BINARY_DIR}/fuzz/fuzz_scene;FUZZ_WORK=${CMAKE_CURRENT_BINARY_DIR}/fuzz/work"
     TIMEOUT 600)
+  # The checkpoint reader: host-only sources and zlib (the CRC-32).
+  set(_fuzz_ckpt_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_checkpoint.cpp
+                         ${PROJECT_SOURCE_DIR}/engine/src/checkpoint.cpp
+                         ${PROJECT_SOURCE_DIR}/engine/src/output.cpp)
+  add_custom_command(
+    OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/fuzz/fuzz_checkpoint
+    COMMAND ${TSPH_FUZZ_CXX} -std=c++17 -O1 -g -fno-omit-frame-pointer
+            -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
+            -I${PROJECT_SOURCE_DIR}/engine ${_fuzz_ckpt_sources} -lz
+            -o ${CMAKE_CURRENT_BINARY_DIR}/fuzz/fuzz_checkpoint
+    DEPENDS ${_fuzz_ckpt_sources} ${PROJECT_SOURCE_DIR}/engine/tsph/checkpoint.hpp
+    COMMENT "Building the libFuzzer target fuzz_checkpoint with ${TSPH_FUZZ_CXX}"
+    COMMAND_EXPAND_LISTS VERBATIM)
+  add_custom_target(fuzz_checkpoint ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/fuzz/fuzz_checkpoint)
+  add_test(NAME fuzz.checkpoint
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_checkpoint.sh ${TSPH_FUZZ_SECONDS})
+  set_tests_properties(fuzz.checkpoint PROPERTIES
+    ENVIRONMENT "FUZZ_CHECKPOINT=${CMAKE_CURRENT_BINARY_DIR}/fuzz/fuzz_checkpoint;FUZZ_WORK=${CMAKE_CURRENT_BINARY_DIR}/fuzz/work_checkpoint;TSPH_ENGINE=$<TARGET_FILE:tsph_cli>;OMP_PROC_BIND=false"
+    TIMEOUT 600)
 else()
-  add_test(NAME fuzz.scene
-           COMMAND sh -c "echo 'fuzz.scene skipped: no clang++ that links -fsanitize=fuzzer (install clang and libclang-rt-dev: cmake/setup-deps.sh)'; exit 77")
-  set_tests_properties(fuzz.scene PROPERTIES SKIP_RETURN_CODE 77)
+  foreach(_t scene checkpoint)
+    add_test(NAME fuzz.${_t}
+             COMMAND sh -c "echo 'fuzz.${_t} skipped: no clang++ that links -fsanitize=fuzzer (install clang and libclang-rt-dev: cmake/setup-deps.sh)'; exit 77")
+    set_tests_properties(fuzz.${_t} PROPERTIES SKIP_RETURN_CODE 77)
+  endforeach()
 endif()
 # END hostile
 

@@ -64,6 +64,13 @@ expect_rejected() {
     fail "$label: the failed run created $out"
     ok=0
   fi
+  # `check` validates what `run` validates before its first step: the same refusal.
+  timeout 60 "$engine" check "$@" >"$tmp/stdout" 2>"$tmp/stderr"
+  rc=$?
+  if [ "$rc" -ne 2 ] || ! grep -qF -- "$expect" "$tmp/stderr"; then
+    fail "$label: check: exit status $rc, expected 2 with '$expect': $(head -c 300 "$tmp/stderr")"
+    ok=0
+  fi
   [ "$ok" -eq 1 ] && passed=$((passed + 1))
 }
 
@@ -115,6 +122,10 @@ expect_rejected deep-key "$g/deep_key.toml" "dotted parts" "$g/deep_key.toml"
   >"$g/deep_array.toml"
 expect_rejected deep-array "$g/deep_array.toml" "nested value depth" "$g/deep_array.toml"
 
+# A zero-width space inside a key: the message shows it as \u{200b}, not as an invisible byte.
+sed 's/^model = /"mod\xe2\x80\x8bel" = /' "$good" >"$g/zero_width.toml"
+expect_rejected zero-width "$g/zero_width.toml" "'material.mod\u{200b}el': unknown key" "$g/zero_width.toml"
+
 expect_rejected dev-zero /dev/zero "longer than the 16 MiB" /dev/zero
 mkdir -p "$g/dir.toml"
 expect_rejected directory "$g/dir.toml" "cannot read the scene file" "$g/dir.toml"
@@ -130,7 +141,12 @@ expect_rejected set-two-values --set "expected a single TOML value" "$good" --se
 y=1'
 expect_rejected set-unknown --set "unknown key" "$good" --set 'kernel.support=2'
 
-for scene in "$good" "$tests"/../cases/vibrating_bar.toml; do
+# The bad traction-normal plate with the right normal is a good scene: the check is not a
+# blanket refusal of axis normals.
+sed '0,/^traction_normal = \[1, 0\]$/s//traction_normal = [0, -1]/' \
+  "$tests/scenes/bad/layout/traction_normal_wrong_axis.toml" >"$g/plate_right_normal.toml"
+for scene in "$tests"/../cases/*.toml "$tests"/../cases/stability/*.toml "$tests"/scenes/*.toml \
+  "$g/plate_right_normal.toml"; do
   if "$engine" check "$scene" >"$tmp/stdout" 2>"$tmp/stderr"; then
     passed=$((passed + 1))
   else

@@ -4,15 +4,18 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <iostream>
 #include <string>
 #include <tuple>
 
 #include "backends.hpp"
-#include "space_functions.hpp"
 #include "reference/reference_solver.hpp"
+#include "space_functions.hpp"
+#include "tsph/fixed_order_sum.hpp"
 #include "tsph/initial_state.hpp"
 #include "tsph/run.hpp"
 #include "tsph/solver.hpp"
@@ -583,6 +586,54 @@ TEST(BoundaryPower, BarUniformStressLinearVelocityIsExact) {
   EXPECT_NEAR(solver.boundary_power(), -4 * 0.25 * 2.0, 1e-13);  // σ (v(2) − v(0))
   const auto on = solver.on_boundary();
   EXPECT_EQ(std::count(on.begin(), on.end(), 1), 2);
+}
+
+// Global sums in a fixed order (engine/tsph/fixed_order_sum.hpp): the same bits on Serial and on
+// OpenMP with this suite's thread count (it runs on 1 and 2 threads), for terms spanning 40
+// orders of magnitude, where any other order of the additions changes the last bits; and the
+// block-then-host order it promises, reproduced on the host.
+template <class Exec>
+std::array<double, 2> sum_and_squares(const Exec& exec,
+                                      const Kokkos::View<double*, Kokkos::HostSpace>& x) {
+  const auto d = Kokkos::create_mirror_view_and_copy(typename Exec::memory_space(), x);
+  return tsph::fixed_order_sum<2>(
+      "test", exec, x.extent(0), KOKKOS_LAMBDA(const int i, double* acc) {
+        acc[0] += d(i);
+        acc[1] += d(i) * d(i);
+      });
+}
+
+TEST(FixedOrderSum, SameBitsOnEveryBackendAndThreadCount) {
+  const std::size_t n = 100003;  // not a multiple of the block
+  Kokkos::View<double*, Kokkos::HostSpace> x("x", n);
+  std::uint64_t r = 12345;
+  for (std::size_t i = 0; i < n; ++i) {
+    r = r * 6364136223846793005ull + 1442695040888963407ull;
+    const double u = double(r >> 11) / 9007199254740992.0;  // [0, 1)
+    x(i) = (u - 0.5) * std::pow(10.0, double(int(r % 41)) - 20);
+  }
+  const auto serial = sum_and_squares(Kokkos::Serial(), x);
+  std::array<double, 2> host{};
+  for (std::size_t b = 0; b * 512 < n; ++b) {
+    double block[2] = {0, 0};
+    for (std::size_t i = b * 512; i < std::min(n, (b + 1) * 512); ++i) {
+      block[0] += x(i);
+      block[1] += x(i) * x(i);
+    }
+    host[0] += block[0];
+    host[1] += block[1];
+  }
+  EXPECT_EQ(serial[0], host[0]);
+  EXPECT_EQ(serial[1], host[1]);
+#ifdef KOKKOS_ENABLE_OPENMP
+  const auto omp = sum_and_squares(Kokkos::OpenMP(), x);
+  EXPECT_EQ(omp[0], serial[0]) << Kokkos::OpenMP::concurrency() << " threads";
+  EXPECT_EQ(omp[1], serial[1]) << Kokkos::OpenMP::concurrency() << " threads";
+#endif
+  // The plain index-order sum differs in its last bits here, so the test can see an order change.
+  double plain = 0;
+  for (std::size_t i = 0; i < n; ++i) plain += x(i);
+  EXPECT_NE(plain, serial[0]);
 }
 
 }  // namespace

@@ -1,10 +1,13 @@
 #include "tsph/initial_state.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <cstdint>
 #include <cstdio>
+#include <fstream>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <random>
@@ -116,9 +119,9 @@ void check_edges_held(const Scene& scene, const InitialState& s) {
   if (s.dim == 1) {  // the two ends of the line: v or σ
     for (const auto& f : facets)
       if (const int p = f[0]; !(mask_of(p) & (bit(Component::VelocityX) | bit(Component::StressXX))))
-        throw SceneError(scene.file, 0, "boundary",
-                         "the end particle " + std::to_string(p) + " at x = " +
-                             std::to_string(s.x[std::size_t(p)]) +
+        throw SceneError(scene.file, scene.line_of("boundary"), "boundary",
+                         "the end particle " + std::to_string(p) +
+                             " at x = " + std::to_string(s.x[std::size_t(p)]) +
                              " has neither velocity_x nor stress_xx prescribed. Every condition "
                              "is a Dirichlet prescription (method.md §5): an end without one is "
                              "not free (it absorbs the waves that reach it). For a free end add "
@@ -171,6 +174,55 @@ void check_edges_held(const Scene& scene, const InitialState& s) {
 }
 }  // namespace
 
+namespace {
+/// A traction edge given an axis normal (traction_normal = [1, 0], ...) must lie across that
+/// axis: the outward normals of its boundary facets (cell edges of one cell, both ends in the
+/// group) must be, on average, closer to that axis than to the other one. An edge given the
+/// wrong axis has its σ_nn and σ_nt taken from the wrong stress components.
+void check_traction_normals(const Scene& scene, const InitialState& s) {
+  if (s.dim != 2) return;
+  std::map<std::pair<int, int>, std::pair<int, int>> edges;  // (a < b) → (count, third vertex)
+  for (const auto& c : s.mesh.cells)
+    for (int q = 0; q < 3; ++q) {
+      const int a = c[q], b = c[(q + 1) % 3];
+      auto& e = edges[{std::min(a, b), std::max(a, b)}];
+      ++e.first;
+      e.second = c[(q + 2) % 3];
+    }
+  auto in_group = [&](int i, int g) {
+    const int c = s.combination[std::size_t(i)];
+    if (c < 0) return false;
+    const auto& gs = s.combinations[std::size_t(c)].groups;
+    return std::find(gs.begin(), gs.end(), g) != gs.end();
+  };
+  for (std::size_t g = 0; g < scene.boundaries.size(); ++g) {
+    const BoundaryGroup& grp = scene.boundaries[g];
+    if (!grp.traction || grp.outward) continue;
+    const int axis = std::abs(grp.normal[0]) > 0.5 ? 0 : 1;
+    double along = 0, across = 0;
+    for (const auto& [ab, e] : edges) {
+      if (e.first != 1 || !in_group(ab.first, int(g)) || !in_group(ab.second, int(g))) continue;
+      const double dx = s.x[ab.second] - s.x[ab.first], dy = s.y[ab.second] - s.y[ab.first];
+      const double len = std::hypot(dx, dy);
+      if (!(len > 0)) continue;
+      const double n[2] = {dy / len, -dx / len};  // unit normal of the facet (either side)
+      along += std::abs(n[axis]);
+      across += std::abs(n[1 - axis]);
+    }
+    if (across > along) {
+      const std::string key = "boundary." + grp.name + ".traction_normal";
+      throw SceneError(scene.file, scene.line_of(key), key,
+                       std::string("takes σ_nn and σ_nt on the ") + (axis == 0 ? "x" : "y") +
+                           " axis, but the group's boundary faces the " + (axis == 0 ? "y" : "x") +
+                           " axis (its facets' normals are closer to " +
+                           (axis == 0 ? "[0, ±1]" : "[±1, 0]") + "): give " +
+                           (axis == 0 ? "[0, 1] or [0, -1]" : "[1, 0] or [-1, 0]") +
+                           ", or \"outward\"");
+    }
+  }
+}
+}  // namespace
+
 InitialState build_initial_state(const Scene& scene) {
   InitialState s;
   s.dim = scene.dim();
@@ -211,12 +263,12 @@ InitialState build_initial_state(const Scene& scene) {
       };
       const std::string key = "crack[" + std::to_string(k) + "]";
       if (!on_outline(c.mouth))
-        throw SceneError(scene.file, 0, key + ".mouth_m",
+        throw SceneError(scene.file, scene.line_of(key + ".mouth_m"), key + ".mouth_m",
                          "(" + std::to_string(c.mouth[0]) + ", " + std::to_string(c.mouth[1]) +
                              ") is not on the body's outline (within tol_m): a crack runs "
                              "from the outline to its tip inside the body");
       if (!inside(c.tip))
-        throw SceneError(scene.file, 0, key + ".tip_m",
+        throw SceneError(scene.file, scene.line_of(key + ".tip_m"), key + ".tip_m",
                          "(" + std::to_string(c.tip[0]) + ", " + std::to_string(c.tip[1]) +
                              ") is not inside the body (farther than tol_m from its outline)");
       const double ex = c.tip[0] - c.mouth[0], ey = c.tip[1] - c.mouth[1];
@@ -268,12 +320,13 @@ InitialState build_initial_state(const Scene& scene) {
       }
   }
   if (s.mesh.cells.empty())
-    throw SceneError(scene.file, 0, "particles", "the layout gives no virtual-particle cells");
+    throw SceneError(scene.file, scene.line_of("particles"), "particles",
+                     "the layout gives no virtual-particle cells");
   s.volume = real_volumes(s.mesh, cell_measures(s.mesh, s.x, s.y), n);
   s.mass.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     if (!(s.volume[i] > 0))
-      throw SceneError(scene.file, 0, "virtual",
+      throw SceneError(scene.file, scene.line_of("virtual"), "virtual",
                        "real particle " + std::to_string(i) + " at (" + std::to_string(s.x[i]) +
                            ", " + std::to_string(s.y[i]) + ") belongs to no virtual cell");
     s.mass[i] = scene.material.density * s.volume[i];
@@ -324,11 +377,11 @@ InitialState build_initial_state(const Scene& scene) {
           const int k = int(comp);
           if (bc.mask & (1 << k)) {
             if (!(bc.f[k] == f))
-              throw SceneError(scene.file, 0, "boundary." + grp.name,
-                               std::string("prescribes ") + component_key(comp) +
-                                   " differently from group \"" + groups_all[owner[k]].name +
-                                   "\" at the particle (" +
-                                   std::to_string(s.x[i]) + ", " + std::to_string(s.y[i]) + ")");
+              throw SceneError(
+                  scene.file, scene.line_of("boundary." + grp.name), "boundary." + grp.name,
+                  std::string("prescribes ") + component_key(comp) + " differently from group \"" +
+                      groups_all[owner[k]].name + "\" at the particle (" + std::to_string(s.x[i]) +
+                      ", " + std::to_string(s.y[i]) + ")");
             continue;
           }
           bc.mask |= 1 << k;
@@ -338,7 +391,8 @@ InitialState build_initial_state(const Scene& scene) {
         if (grp.outward) {
           if (outward_owner >= 0 &&
               !(bc.stress_nn == grp.stress_nn && bc.stress_nt == grp.stress_nt))
-            throw SceneError(scene.file, 0, "boundary." + grp.name,
+            throw SceneError(scene.file, scene.line_of("boundary." + grp.name),
+                             "boundary." + grp.name,
                              "prescribes stress_nn or stress_nt differently from group \"" +
                                  groups_all[outward_owner].name + "\" at the particle (" +
                                  std::to_string(s.x[i]) + ", " + std::to_string(s.y[i]) + ")");
@@ -355,7 +409,8 @@ InitialState build_initial_state(const Scene& scene) {
         const int stress_bits = (1 << int(Component::StressXX)) |
                                 (1 << int(Component::StressYY)) | (1 << int(Component::StressXY));
         if (bc.traction_axis != -1 || (bc.mask & stress_bits))
-          throw SceneError(scene.file, 0, "boundary." + groups_all[outward_owner].name,
+          throw SceneError(scene.file, scene.line_of("boundary." + groups_all[outward_owner].name),
+                           "boundary." + groups_all[outward_owner].name,
                            "is a traction_normal = \"outward\" edge, and the particle (" +
                                std::to_string(s.x[i]) + ", " + std::to_string(s.y[i]) +
                                ") is also in a group prescribing stress_xx, stress_yy or stress_xy "
@@ -373,7 +428,8 @@ InitialState build_initial_state(const Scene& scene) {
   }
   for (std::size_t g = 0; g < scene.boundaries.size(); ++g)
     if (s.group_sizes[g] == 0)
-      throw SceneError(scene.file, 0, "boundary." + scene.boundaries[g].name,
+      throw SceneError(scene.file, scene.line_of("boundary." + scene.boundaries[g].name),
+                       "boundary." + scene.boundaries[g].name,
                        "selects no particle (check 'where' and its tolerance)");
   // "outward" edges: each particle's neighbours along the boundary of the cells.
   bool any_outward = false;
@@ -391,7 +447,7 @@ InitialState build_initial_state(const Scene& scene) {
         std::string name;
         for (int g : s.combinations[c].groups)
           if (groups_all[g].outward) name = groups_all[g].name;
-        throw SceneError(scene.file, 0, "boundary." + name,
+        throw SceneError(scene.file, scene.line_of("boundary." + name), "boundary." + name,
                          "is a traction_normal = \"outward\" edge, but its particle " +
                              std::to_string(i) + " at (" + std::to_string(s.x[i]) + ", " +
                              std::to_string(s.y[i]) +
@@ -416,10 +472,45 @@ InitialState build_initial_state(const Scene& scene) {
   for (const auto& tip : scene.tip_faces.tips) {
     const double best = nearest_particle(s, tip).second;
     if (!(best <= 0.5 * scene.min_spacing()))
-      throw SceneError(scene.file, 0, "tip_faces.tip_m",
+      throw SceneError(scene.file, scene.line_of("tip_faces.tip_m"), "tip_faces.tip_m",
                        "no real particle within half a spacing of the tip (" +
                            std::to_string(tip[0]) + ", " + std::to_string(tip[1]) +
                            "); the nearest is " + std::to_string(best) + " m away");
+  }
+  check_traction_normals(scene, s);
+  // Moving particles re-triangulate a cell past virtual.max_aspect; a layout whose own cells are
+  // past it would re-triangulate into the same cells at the first step and stop there.
+  if (scene.effects.moving_particles && s.dim == 2) {
+    double worst = 0;
+    for (const auto& c : s.mesh.cells) {
+      const double e1x = s.x[c[1]] - s.x[c[0]], e1y = s.y[c[1]] - s.y[c[0]];
+      const double e2x = s.x[c[2]] - s.x[c[0]], e2y = s.y[c[2]] - s.y[c[0]];
+      const double twice_area = std::abs(e1x * e2y - e2x * e1y);
+      const double l3x = e2x - e1x, l3y = e2y - e1y;
+      const double lmax =
+          std::max({e1x * e1x + e1y * e1y, e2x * e2x + e2y * e2y, l3x * l3x + l3y * l3y});
+      if (twice_area > 0) worst = std::max(worst, lmax / twice_area);
+    }
+    if (worst > scene.virtuals.max_aspect)
+      throw SceneError(scene.file, scene.line_of("virtual.max_aspect"), "virtual.max_aspect",
+                       "is " + std::to_string(scene.virtuals.max_aspect) +
+                           ", but the layout's own virtual cells reach an aspect ratio (longest "
+                           "edge / its altitude) of " +
+                           std::to_string(worst) +
+                           ": with moving particles every step would re-triangulate them. Make "
+                           "the spacing more even (particles.count), or raise max_aspect");
+  }
+  // [tip_filter]: a filter whose disk holds no real particle filters nothing.
+  const double radius = scene.tip_filter_radius();
+  for (const auto& tip :
+       scene.tip_filter.enabled ? scene.tip_filter.tips : std::vector<std::array<double, 2>>{}) {
+    const double best = nearest_particle(s, tip).second;
+    if (!(best <= radius))
+      throw SceneError(scene.file, scene.line_of("tip_filter.tip_m"), "tip_filter.tip_m",
+                       "the filter's disk of radius " + std::to_string(radius) + " m around (" +
+                           std::to_string(tip[0]) + ", " + std::to_string(tip[1]) +
+                           ") holds no real particle (the nearest is " + std::to_string(best) +
+                           " m away): it would filter nothing");
   }
   // The order in memory (scene.hpp particles.order): the cell list's cell, R = κ Δx_min.
   if (scene.particles.order != ParticleOrder::Layout)
@@ -438,12 +529,35 @@ InitialState build_initial_state(const Scene& scene) {
     const auto& p = scene.probes[k];
     const double d = nearest_particle(s, p.at).second;
     if (d > longest)
-      throw SceneError(scene.file, 0, "probe[" + std::to_string(k) + "].at_m",
+      throw SceneError(scene.file, scene.line_of("probe[" + std::to_string(k) + "].at_m"),
+                       "probe[" + std::to_string(k) + "].at_m",
                        "probe \"" + p.name + "\" is " + std::to_string(d) +
                            " m from the nearest real particle, farther than the longest cell "
-                           "edge (" + std::to_string(longest) + " m): it is off the body");
+                           "edge (" +
+                           std::to_string(longest) + " m): it is off the body");
   }
   return s;
+}
+
+double layout_particle_count(const Scene& scene) {
+  const auto& p = scene.particles;
+  if (p.shape == ParticleShape::Disk) return 1 + M_PI * p.rings * (p.rings + 1);
+  return p.shape == ParticleShape::Line ? double(p.count[0])
+                                        : double(p.count[0]) * double(p.count[1]);
+}
+
+double estimated_run_bytes(const Scene& scene) {
+  const double k = scene.kernel.support_ratio;
+  const double per_particle = scene.dim() == 1 ? 1000.0 : 1800.0 + 260.0 * k * k;
+  return per_particle * layout_particle_count(scene);
+}
+
+double available_memory_bytes() {
+  double bytes = double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGE_SIZE));
+  std::ifstream cg("/sys/fs/cgroup/memory.max");  // "max" when unlimited
+  double limit = 0;
+  if (cg >> limit && limit > 0) bytes = std::min(bytes, limit);
+  return bytes;
 }
 
 const char* to_string(ParticleOrder o) {

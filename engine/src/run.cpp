@@ -21,16 +21,42 @@ RunSummary run_scene(const Scene& scene, const RunOptions& options) {
   return scene.dim() == 1 ? detail::run_1d(scene, options) : detail::run_2d(scene, options);
 }
 
+namespace {
+std::string override_key(const std::string& o) {
+  const auto eq = o.find('=');
+  std::string k = o.substr(0, eq);
+  const auto b = k.find_first_not_of(" \t"), e = k.find_last_not_of(" \t");
+  return b == std::string::npos ? "" : k.substr(b, e - b + 1);
+}
+}  // namespace
+
+bool resume_accepts(const std::string& o) {
+  return o.find('=') != std::string::npos && override_key(o) == "time.end_s";
+}
+
 RunSummary resume_run(const std::string& dir, RunOptions options) {
+  for (const auto& o : options.overrides)
+    if (!resume_accepts(o))
+      throw SceneError("--set", 0, override_key(o),
+                       "a resume continues the scene stored in the checkpoint; only time.end_s "
+                       "may be set (to extend or shorten the run)");
   const Checkpoint c = read_checkpoint(checkpoint_path(dir));
+  // The stored overrides, then the new end (replacing a stored one), so a later resume of this
+  // run keeps it.
   std::vector<std::string> overrides;
   std::istringstream ov(c.string("scene.overrides"));
   for (std::string line; std::getline(ov, line);)
-    if (!line.empty()) overrides.push_back(line);
+    if (!line.empty() && !(options.overrides.size() > 0 && resume_accepts(line)))
+      overrides.push_back(line);
+  overrides.insert(overrides.end(), options.overrides.begin(), options.overrides.end());
   const Scene scene = parse_scene(c.string("scene.text"), c.string("scene.file"), overrides);
   options.out_dir = dir;
   options.scene_text = c.string("scene.text");
   options.overrides = overrides;
+  if (options.checkpoint_every == 0 && c.integers.count("run.checkpoint_every"))
+    options.checkpoint_every = long(c.integer("run.checkpoint_every").at(0));
+  if (options.checkpoint_every < 0)
+    throw CheckpointError("the checkpoint does not fit this scene: run.checkpoint_every < 0");
   options.resume = &c;
   return run_scene(scene, options);
 }

@@ -9,6 +9,7 @@
 #include <iostream>
 #include <limits>
 #include <memory>
+#include <set>
 #include <sstream>
 
 #include "tsph/analytic.hpp"
@@ -54,11 +55,43 @@ struct Series {
   }
   void restore(const Checkpoint& c) {
     const auto& flat = c.real("series." + name);
+    if (flat.size() % columns.size() != 0)
+      throw CheckpointError("the checkpoint does not fit this scene: series." + name + " has " +
+                            std::to_string(flat.size()) + " values, not rows of " +
+                            std::to_string(columns.size()));
     rows.clear();
     for (std::size_t i = 0; i + columns.size() <= flat.size(); i += columns.size())
       rows.emplace_back(flat.begin() + i, flat.begin() + i + columns.size());
   }
 };
+
+/// `x` in 4 significant digits (%g), for messages.
+inline std::string short_number(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", x);
+  return b;
+}
+
+/// Removes the snapshots/*.vtp files that `pvd` does not list.
+inline void remove_unlisted_snapshots(const std::filesystem::path& out,
+                                      const std::vector<std::pair<double, std::string>>& pvd) {
+  std::set<std::string> keep;
+  for (const auto& [t, f] : pvd) keep.insert(std::filesystem::path(f).filename().string());
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(out / "snapshots", ec))
+    if (e.path().extension() == ".vtp" && !keep.count(e.path().filename().string()))
+      std::filesystem::remove(e.path(), ec);
+}
+
+/// A snapshot name as snapshot() writes it: snapshots/real_<digits>.vtp.
+inline bool is_snapshot_name(const std::string& f) {
+  const std::string head = "snapshots/real_", tail = ".vtp";
+  if (f.size() <= head.size() + tail.size() || f.compare(0, head.size(), head) != 0 ||
+      f.compare(f.size() - tail.size(), tail.size(), tail) != 0)
+    return false;
+  return std::all_of(f.begin() + long(head.size()), f.end() - long(tail.size()),
+                     [](char ch) { return ch >= '0' && ch <= '9'; });
+}
 
 template <int Dim, class Scalar, class Effects>
 RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
@@ -74,6 +107,18 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   sum.threads = Exec::concurrency();
   const auto t_start = std::chrono::steady_clock::now();
 
+  // A run that cannot fit is refused before it allocates (a bad_alloc midway says less).
+  if (const double need = estimated_run_bytes(scene), have = available_memory_bytes();
+      need > have) {
+    const char* key =
+        scene.particles.shape == ParticleShape::Disk ? "particles.rings" : "particles.count";
+    throw SceneError(scene.file, scene.line_of(key), key,
+                     "asks for " + short_number(layout_particle_count(scene)) +
+                         " real particles, which need about " + short_number(need / 1e9) +
+                         " GB (the measured " + short_number(need / layout_particle_count(scene)) +
+                         " bytes per particle), more than the " + short_number(have / 1e9) +
+                         " GB this machine has");
+  }
   const InitialState init = build_initial_state(scene);
   const double dt = scene_dt(scene, init.min_spacing);
   check_courant(scene, scene.material.wave_speed() * dt / init.min_spacing);
@@ -85,6 +130,11 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
                          std::to_string(init.min_spacing) + " m); at most 1e9 are allowed");
   const long steps = std::abs(ratio - std::round(ratio)) < 1e-9 * ratio ? long(std::round(ratio))
                                                                         : long(std::ceil(ratio));
+  if (steps < 1 || ratio < 1 - 1e-9)
+    throw SceneError(scene.file, scene.line_of("time.end_s"), "time.end_s",
+                     "is " + short_number(scene.time.end) + " s, shorter than one time step (" +
+                         short_number(dt) + " s): the run would go " +
+                         short_number(dt / scene.time.end) + " times past it");
   sum.dt_s = dt;
   if (init.mesh.dropped)
     std::cerr << "tsph: " << init.mesh.dropped << " virtual cells dropped by the scene's rules\n";
@@ -111,9 +161,16 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   Series energy{"energy", {"t", "kinetic", "strain", "total", "boundary_work"}, {}};
   std::vector<std::pair<double, std::string>> pvd;  // snapshots written so far
   const std::filesystem::path out(opt.out_dir);
-  if (opt.write_files) std::filesystem::create_directories(out / "snapshots");
 
-  S solver(scene, init, dt);
+  // A layout that fails before the first step (a singular correction matrix, a degenerate
+  // cell) is the scene's fault: a scene error, as check reports it.
+  S solver = [&]() {
+    try {
+      return S(scene, init, dt);
+    } catch (const GeometryFailure& f) {
+      throw SceneError(scene.file, scene.line_of(f.scene_key), f.scene_key, f.what());
+    }
+  }();
   Kokkos::View<int*, typename S::Mem> probe_view("tsph::probes", probe_index.size());
   {
     auto h = Kokkos::create_mirror_view(probe_view);
@@ -140,6 +197,18 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
       Kokkos::deep_copy(sif_view, h);
     }
   }
+  // Everything a run refuses is refused by now; a resume's checkpoint is checked against the
+  // scene before anything is written.
+  if (opt.resume) solver.restore(*opt.resume);
+  if (opt.resume && solver.step_count() > steps)
+    throw SceneError(scene.file, scene.line_of("time.end_s"), "time.end_s",
+                     "ends the run at step " + std::to_string(steps) +
+                         ", before the checkpoint's step " + std::to_string(solver.step_count()));
+  const long start_step = solver.step_count();
+  if (opt.validate_only) return sum;
+  if (opt.before_writing) opt.before_writing();
+  if (opt.write_files) std::filesystem::create_directories(out / "snapshots");
+
   auto sample_sif = [&]() {
     if (!sif) return;
     const auto g = solver.gather(sif_view);
@@ -385,6 +454,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     c.reals["pvd.times"] = times;
     c.text["pvd.files"] = files;
     c.reals["run.boundary_work"] = {work.w, work.w_abs, work.p, work.t, work.e0};
+    c.integers["run.checkpoint_every"] = {opt.checkpoint_every};
     c.integers["run.warned"] = {warned_strain, warned_rotation};
     std::string w;
     for (const auto& x : sum.warnings) w += x + "\n";
@@ -397,7 +467,6 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   ProgressLine progress(steps, o.progress);
   if (opt.resume) {
     const Checkpoint& c = *opt.resume;
-    solver.restore(c);
     probes.restore(c);
     energy.restore(c);
     sif_series.restore(c);
@@ -405,10 +474,19 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     const auto& times = c.real("pvd.times");
     std::istringstream files(c.string("pvd.files"));
     std::string f;
-    for (std::size_t k = 0; k < times.size() && std::getline(files, f); ++k)
+    for (std::size_t k = 0; k < times.size() && std::getline(files, f); ++k) {
+      if (!is_snapshot_name(f) || !std::isfinite(times[k]))
+        throw CheckpointError("the checkpoint does not fit this scene: pvd entry " +
+                              std::to_string(k) + " is not a snapshot of this run");
       pvd.emplace_back(times[k], f);
+    }
+    // Snapshots written after the checkpoint (the killed run's, or a finished run's last one,
+    // which a longer run does not write) are not part of the resumed run.
+    if (opt.write_files) remove_unlisted_snapshots(out, pvd);
     const auto& w = c.real("run.boundary_work");
-    work = {w.at(0), w.at(1), w.at(2), w.at(3), w.at(4)};
+    if (w.size() != 5)
+      throw CheckpointError("the checkpoint does not fit this scene: run.boundary_work");
+    work = {w[0], w[1], w[2], w[3], w[4]};
     const auto& warned = c.integer("run.warned");
     warned_strain = warned.at(0);
     warned_rotation = warned.at(1);
@@ -442,14 +520,22 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
       if (o.probe_every > 0 && k % o.probe_every == 0) sample();
       if (o.energy_every > 0 && k % o.energy_every == 0) sample_energy();
       if (sif && k % scene.sif.every == 0) sample_sif();
-      if (o.snapshot_every > 0 && k % o.snapshot_every == 0 && k != steps) snapshot();
+      if (o.snapshot_every > 0 && k % o.snapshot_every == 0) snapshot();
       if (opt.write_files && opt.checkpoint_every > 0 && k % opt.checkpoint_every == 0 &&
           k != steps)
         checkpoint();
       progress.update(k, solver.time());
+      if (opt.interrupt && *opt.interrupt && k < steps) {
+        if (opt.write_files) checkpoint();
+        sum.status = "interrupted";
+        sum.message = "interrupted at step " + std::to_string(k) +
+                      " (t = " + std::to_string(solver.time()) +
+                      " s); the folder resumes from there";
+        break;
+      }
     }
     progress.finish();
-    snapshot();
+    if (sum.status == "ok" && !(o.snapshot_every > 0 && steps % o.snapshot_every == 0)) snapshot();
   } catch (const RunFailure& f) {
     progress.finish();
     sum.status = "failed";
@@ -466,7 +552,9 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   sum.steps = solver.step_count();
   sum.simulated_time_s = solver.time();
   sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  sum.particle_steps_per_s = sum.wall_s > 0 ? double(sum.real_particles) * sum.steps / sum.wall_s : 0;
+  // This process's steps over this process's time (a resumed run's earlier steps are not).
+  sum.particle_steps_per_s =
+      sum.wall_s > 0 ? double(sum.real_particles) * double(sum.steps - start_step) / sum.wall_s : 0;
   sum.extra.emplace_back("courant", scene.material.wave_speed() * dt / init.min_spacing);
   sum.extra.emplace_back("min_spacing_m", init.min_spacing);
   sum.extra.emplace_back("support_radius_m", scene.kernel.support_ratio * scene.min_spacing());

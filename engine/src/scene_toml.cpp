@@ -8,12 +8,18 @@
 // source path "--set", which is how errors about them name "--set" instead of the file.
 #include <toml++/toml.h>
 
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <set>
@@ -68,10 +74,33 @@ std::string printable(std::string_view s) {
     const auto b = static_cast<unsigned char>(s[i]);
     if (out.size() >= MAX_ECHO && (b & 0xc0) != 0x80)
       return out + "...(" + std::to_string(s.size()) + " bytes)";
-    if (b < 0x20 || b == 0x7f)
+    if (b < 0x20 || b == 0x7f) {
       out += std::string("\\x") + HEX[b >> 4] + HEX[b & 15];
-    else
+      continue;
+    }
+    // Invisible code points (C1 controls, zero-width and direction marks, BOM) as \u{XXXX}:
+    // a key spelled with one must not look like the key it imitates.
+    unsigned cp = 0;
+    std::size_t len = 1;
+    if ((b & 0xe0) == 0xc0 && i + 1 < s.size()) {
+      cp = (b & 0x1fu) << 6 | (static_cast<unsigned char>(s[i + 1]) & 0x3fu);
+      len = 2;
+    } else if ((b & 0xf0) == 0xe0 && i + 2 < s.size()) {
+      cp = (b & 0x0fu) << 12 | (static_cast<unsigned char>(s[i + 1]) & 0x3fu) << 6 |
+           (static_cast<unsigned char>(s[i + 2]) & 0x3fu);
+      len = 3;
+    }
+    const bool invisible = (cp >= 0x80 && cp <= 0xa0) || cp == 0xad ||
+                           (cp >= 0x200b && cp <= 0x200f) || (cp >= 0x2028 && cp <= 0x202e) ||
+                           (cp >= 0x2060 && cp <= 0x2064) || cp == 0xfeff;
+    if (len > 1 && invisible) {
+      char u[16];
+      std::snprintf(u, sizeof u, "\\u{%04x}", cp);
+      out += u;
+      i += len - 1;
+    } else {
       out += s[i];
+    }
   }
   return out;
 }
@@ -730,6 +759,14 @@ std::vector<Probe> parse_probes(const TableReader& root, int dim) {
     const TableReader r(root.context(), *tables[i], indexed("probe", i), {"name", "at_m"});
     Probe p;
     p.name = r.string("name");
+    // The name heads CSV columns (probes.csv): no separator, quote or line break in it.
+    if (p.name.empty() || p.name.find_first_of(",\"") != std::string::npos ||
+        std::any_of(p.name.begin(), p.name.end(),
+                    [](char ch) { return static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f; }))
+      r.fail("name",
+             "must be a non-empty name without commas, quotes or control characters "
+             "(it heads the columns of probes.csv), got " +
+                 quoted(p.name));
     for (const auto& other : probes)
       if (other.name == p.name) r.fail("name", "duplicate probe name " + quoted(p.name));
     const auto at = r.numbers("at_m", dim, per_axis(dim));
@@ -1066,6 +1103,31 @@ void check_derived(const TableReader& root, const Scene& s) {
            "with density_kg_m3 = " + fmt(s.material.density) + " gives a wave speed of " +
                fmt(wave) + " m/s; E/rho must be a finite, positive number in double precision");
 
+  // Energies square stresses of order E and velocities of order c, and the stress rate carries
+  // ρc²: each square must be a normal number of the fields' precision, or the run's diagnostics
+  // overflow (inf) or vanish (0) while the fields still look fine.
+  const bool single = s.precision == Precision::Float;
+  const double big =
+      single ? double(std::numeric_limits<float>::max()) : std::numeric_limits<double>::max();
+  const double tiny =
+      single ? double(std::numeric_limits<float>::min()) : std::numeric_limits<double>::min();
+  const char* prec = single ? "float" : "double";
+  for (const auto& [value, key] :
+       {std::pair<double, const char*>{s.material.youngs_modulus, "youngs_modulus_Pa"},
+        {s.material.density, "density_kg_m3"},
+        {wave, "youngs_modulus_Pa"}}) {
+    const double sq = value * value;
+    if (!(sq <= big && sq >= tiny))
+      c.fail(at(mt, key), std::string("material.") + key,
+             std::string(value == wave ? "gives a wave speed of " + fmt(wave) + " m/s, whose"
+                                       : "is " + fmt(value) + ", whose") +
+                 " square is outside the normal range of " + prec + " precision (" + fmt(tiny) +
+                 " to " + fmt(big) +
+                 "): energies and stress rates would overflow or vanish; "
+                 "use other units" +
+                 (single ? " or precision = \"double\"" : ""));
+  }
+
   const ParticleLayout& p = s.particles;
   // The smallest spacing the layout can produce: grading compresses it by up to 1 - |g|, and
   // two neighbours jittered towards each other close it by up to 2 × jitter.
@@ -1135,6 +1197,13 @@ Scene parse_document(const toml::table& doc, const std::string& name) {
   s.sif = parse_sif(root, s.dim());
   s.tip_filter = parse_tip_filter(root, s.dim(), s.cracks, s.sif);
   s.tip_faces = parse_tip_faces(root, s.dim(), s.kernel, s.cracks, s.sif);
+  if (s.tip_filter.enabled && s.tip_filter.order > 2 && s.effects.moving_particles) {
+    const toml::table& ft = root.subtable("tip_filter");
+    root.context().fail(ft.get("order") ? ft.get("order") : &ft, "tip_filter.order",
+                        "orders above 2 need fixed particles (the halo of D's powers is planned "
+                        "once from the pairs and cells); drop the moving-particles effect or use "
+                        "order = 2");
+  }
   s.output = parse_output(root);
   s.reference = parse_reference(root, s.probes, s.sif);
   return s;
@@ -1211,6 +1280,20 @@ std::string apply_override(toml::table& doc, const std::string& text) {
   return key;
 }
 
+/// Each key's line (0 for keys set by --set), by its dotted path with [i] for array elements.
+void record_lines(const toml::node& n, const std::string& path, std::map<std::string, int>& lines) {
+  const toml::source_region& src = n.source();
+  if (!path.empty())
+    lines[path] = src.path && *src.path == OVERRIDE_SOURCE ? 0 : static_cast<int>(src.begin.line);
+  if (const toml::table* t = n.as_table()) {
+    for (const auto& [k, v] : *t)
+      record_lines(v, path.empty() ? std::string(k.str()) : path + "." + std::string(k.str()),
+                   lines);
+  } else if (const toml::array* a = n.as_array()) {
+    for (std::size_t i = 0; i < a->size(); ++i) record_lines(*a->get(i), indexed(path, i), lines);
+  }
+}
+
 Scene parse_with_overrides(toml::table doc, const std::string& name,
                            const std::vector<std::string>& overrides) {
   std::set<std::string> set_keys;
@@ -1220,7 +1303,13 @@ Scene parse_with_overrides(toml::table doc, const std::string& name,
   const bool courant = set_keys.count("time.courant") > 0, dt = set_keys.count("time.dt_s") > 0;
   if (courant != dt)
     if (toml::table* time = doc["time"].as_table()) time->erase(courant ? "dt_s" : "courant");
-  return parse_document(doc, name);
+  Scene s = parse_document(doc, name);
+  record_lines(doc, "", s.lines);
+  // Groups are named in errors found after parsing ("boundary.left"): their tables' lines too.
+  if (const toml::array* groups = doc["boundary"].as_array())
+    for (std::size_t i = 0; i < groups->size() && i < s.boundaries.size(); ++i)
+      s.lines["boundary." + s.boundaries[i].name] = s.lines[indexed("boundary", i)];
+  return s;
 }
 
 // BEGIN hostile: input toml++ must not see
@@ -1303,19 +1392,62 @@ Scene parse_scene(const std::string& toml_text, const std::string& name,
   return parse_with_overrides(std::move(doc), name, overrides);
 }
 
-Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw SceneError(path, 0, "", "cannot open the scene file");
+std::string read_scene_text(const std::string& path) {
+  // Non-blocking open: a FIFO without a writer must not hang in open(); it is waited for below.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0)
+    throw SceneError(path, 0, "",
+                     std::string("cannot open the scene file: ") + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || S_ISDIR(st.st_mode))
+    throw SceneError(path, 0, "", "cannot read the scene file (is it a directory?)");
+  if (S_ISFIFO(st.st_mode)) {
+    pollfd p{fd, POLLIN, 0};
+    int rc;
+    do rc = ::poll(&p, 1, FIFO_WAIT_S * 1000);
+    while (rc < 0 && errno == EINTR);
+    if (rc == 0)
+      throw SceneError(path, 0, "",
+                       "is a FIFO that no writer opened within " + std::to_string(FIFO_WAIT_S) +
+                           " s; start the writer first, or give a file");
+  }
+  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
   // Read at most MAX_SCENE_BYTES + 1: `run /dev/zero` must fail, not fill the memory.
-  std::string text(MAX_SCENE_BYTES + 1, '\0');
-  in.read(text.data(), std::streamsize(text.size()));
-  if (in.bad()) throw SceneError(path, 0, "", "cannot read the scene file (is it a directory?)");
-  text.resize(std::size_t(in.gcount()));
+  std::string text;
+  char buf[1 << 16];
+  while (text.size() <= MAX_SCENE_BYTES) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0)
+      throw SceneError(path, 0, "",
+                       std::string("cannot read the scene file: ") + std::strerror(errno));
+    if (n == 0) break;
+    text.append(buf, std::size_t(n));
+  }
   if (text.size() > MAX_SCENE_BYTES)
     throw SceneError(path, 0, "",
                      "longer than the " + std::to_string(MAX_SCENE_BYTES >> 20) +
                          " MiB a scene file may have");
-  return parse_scene(text, path, overrides);
+  return text;
+}
+
+Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
+  return parse_scene(read_scene_text(path), path, overrides);
+}
+
+int Scene::line_of(const std::string& key) const {
+  for (std::string k = key; !k.empty();) {
+    const auto it = lines.find(k);
+    if (it != lines.end() && it->second > 0) return it->second;
+    const auto cut = k.find_last_of(".[");
+    if (cut == std::string::npos) break;
+    k.resize(cut);
+  }
+  return 0;
 }
 
 }  // namespace tsph

@@ -133,7 +133,7 @@ SifSampler::SifSampler(const Scene& scene, const InitialState& init) {
       cells_.push_back(cell);
     }
   if (fit_.size() < 2)
-    throw SceneError(scene.file, 0, "sif.window_m",
+    throw SceneError(scene.file, scene.line_of("sif.window_m"), "sif.window_m",
                      "holds " + std::to_string(fit_.size()) +
                          " ligament particles; the stress fit needs at least 2");
 }

@@ -52,7 +52,8 @@ void check_courant(const Scene& scene, double courant) {
                   "study stability`); the run would blow up. Lower it, or set allow_unstable = "
                   "true to run anyway",
                   courant, limit, scene.kernel.support_ratio, scene.dim());
-  throw SceneError(scene.file, 0, scene.time.dt > 0 ? "time.dt_s" : "time.courant", msg);
+  throw SceneError(scene.file, scene.line_of(scene.time.dt > 0 ? "time.dt_s" : "time.courant"),
+                   scene.time.dt > 0 ? "time.dt_s" : "time.courant", msg);
 }
 
 std::string runaway_advice(const Scene& scene, double courant) {

@@ -73,6 +73,15 @@ InitialState build_initial_state(const Scene& scene);
 
 const char* to_string(ParticleOrder o);
 
+/// The real particles a scene's layout asks for, before it is built.
+double layout_particle_count(const Scene& scene);
+/// The peak memory a run of the scene is expected to take, bytes: about 1000 B per real
+/// particle in 1D and 1800 + 260 κ² B in 2D, from the peak resident sizes of runs of 1e6
+/// particles (docs/run_folder.md, "Memory").
+double estimated_run_bytes(const Scene& scene);
+/// The memory this process may use: the machine's, or its cgroup's limit where lower; bytes.
+double available_memory_bytes();
+
 /// Renumbers the real particles of `s` into `order` and the cells' vertices with them; the
 /// cells are sorted again by vertex index (as delaunay_mesh does), so the virtual particles
 /// follow the real ones. Every per-particle array moves; a run is the same up to round-off

@@ -1,8 +1,9 @@
 #pragma once
 // Running a scene end to end: initial state, the solver instantiation the scene's dimension and
 // effects call for, probes, energy, snapshots, analytic errors, summary.json.
+#include <csignal>
+#include <functional>
 #include <string>
-
 #include <vector>
 
 #include "tsph/checkpoint.hpp"
@@ -14,6 +15,15 @@ namespace tsph {
 struct RunOptions {
   std::string out_dir = "out";
   bool write_files = true;
+  /// Validate everything a run validates before its first step (the initial state, the time
+  /// step, the treatments' regions, ...), then return: nothing is written, no step is taken.
+  bool validate_only = false;
+  /// Called once every check has passed, before the first file is written (the command line
+  /// locks and prepares the output folder here, so a refused scene leaves it untouched).
+  std::function<void()> before_writing;
+  /// Set to non-zero (by a signal handler): the run finishes its step, writes a checkpoint and
+  /// its outputs, and returns with status "interrupted".
+  const volatile std::sig_atomic_t* interrupt = nullptr;
   int guard_every = 0;         // steps between blow-up checks (0: the scene's output.guard_every)
   long checkpoint_every = 0;   // steps between checkpoints (0: none)
   std::string scene_text;      // stored in checkpoints, so a resume needs no scene file
@@ -26,8 +36,14 @@ struct RunOptions {
 RunSummary run_scene(const Scene& scene, const RunOptions& options);
 
 /// Reads a run directory's checkpoint and the scene stored in it; with `options`, continues the
-/// run (options.out_dir = dir). Throws std::runtime_error / SceneError.
+/// run (options.out_dir = dir). `options.overrides` may hold "time.end_s=…" only (a longer or
+/// shorter run from the same state); any other is refused with a SceneError, as is an end
+/// before the checkpoint's step. options.checkpoint_every = 0 keeps the stored cadence.
+/// Throws std::runtime_error (a damaged or unfitting checkpoint) / SceneError.
 RunSummary resume_run(const std::string& dir, RunOptions options);
+
+/// The overrides a resume accepts: "time.end_s=…" (spaces allowed around the key).
+bool resume_accepts(const std::string& override_text);
 
 /// Time step of a scene: dt_s, or courant · Δx_min / c with Δx_min the initial state's.
 double scene_dt(const Scene& scene, double min_spacing);

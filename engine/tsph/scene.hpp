@@ -236,6 +236,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -455,12 +456,18 @@ struct Scene {
   bool allow_open_edges = false;
   Precision precision = Precision::Double;
   AnalyticReference reference;
+  /// Line of each key in the scene file ("material.density_kg_m3", "boundary[2]",
+  /// "boundary.left", "probe[0].at_m", ...), for errors found after parsing; absent: 0.
+  std::map<std::string, int> lines;
 
   int dim() const { return particles.dim(); }
   /// Smallest initial spacing over the axes in use (before grading and jitter).
   double min_spacing() const;
   /// The tip filter's radius R in metres (radius_spacings · the smallest spacing).
   double tip_filter_radius() const { return tip_filter.radius_spacings * min_spacing(); }
+  /// The line of `key`, or of the nearest enclosing key that has one ("a.b.c", then "a.b",
+  /// then "a"); 0 when none has.
+  int line_of(const std::string& key) const;
 };
 
 /// Error in a scene: file, line (0 when unknown), key, and what was expected.
@@ -476,5 +483,10 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
 /// Same, from TOML text (`name` stands for the file in messages).
 Scene parse_scene(const std::string& toml_text, const std::string& name,
                   const std::vector<std::string>& overrides = {});
+/// The bytes of a scene file, read once (regular files, pipes, FIFOs, /dev/stdin), at most
+/// MAX_SCENE_BYTES; a FIFO that no writer opens within FIFO_WAIT_S is refused. Throws SceneError.
+std::string read_scene_text(const std::string& path);
+/// Seconds read_scene_text waits for a writer on a FIFO.
+constexpr int FIFO_WAIT_S = 10;
 
 }  // namespace tsph

@@ -18,6 +18,7 @@
 #include "tsph/corrected_operators.hpp"
 #include "tsph/curved_edges.hpp"
 #include "tsph/elasticity.hpp"
+#include "tsph/fixed_order_sum.hpp"
 #include "tsph/initial_state.hpp"
 #include "tsph/pair_sources.hpp"
 #include "tsph/pair_weights.hpp"
@@ -43,7 +44,10 @@ struct RunFailure : std::runtime_error {
 /// A RunFailure of the particle arrangement: particles crossed, a cell that cannot be re-made,
 /// a correction matrix gone singular. The run adds advice on how the particles move.
 struct GeometryFailure : RunFailure {
-  using RunFailure::RunFailure;
+  /// The scene key to name when this happens before the first step (the layout's own fault).
+  explicit GeometryFailure(const std::string& what, std::string key = "particles")
+      : RunFailure(what), scene_key(std::move(key)) {}
+  std::string scene_key;
 };
 
 /// Maps a prescribable Component to the field it sets: velocity axis (>= 0) or stress (Voigt).
@@ -180,32 +184,68 @@ class Solver {
   }
 
   /// Continues from a saved state (same scene, same initial state).
+  /// Every index and count is range-checked first: a checkpoint that does not fit this scene
+  /// throws std::runtime_error naming what does not fit.
   void restore(const Checkpoint& c) {
-    auto fill = [](const Field& f, const std::vector<double>& v) {
-      if (v.size() != f.extent(0)) throw std::runtime_error("checkpoint does not match the scene");
+    auto refuse = [](const std::string& what) {
+      throw CheckpointError("the checkpoint does not fit this scene: " + what);
+    };
+    auto fill = [&](const Field& f, const std::string& key) {
+      const auto& v = c.real(key);
+      if (v.size() != f.extent(0))
+        refuse(key + " has " + std::to_string(v.size()) + " values, the scene " +
+               std::to_string(f.extent(0)));
       auto h = Kokkos::create_mirror_view(f);
-      for (std::size_t i = 0; i < v.size(); ++i) h(i) = Scalar(v[i]);
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        if (!std::isfinite(v[i])) refuse(key + "[" + std::to_string(i) + "] is not finite");
+        h(i) = Scalar(v[i]);
+      }
       Kokkos::deep_copy(f, h);
     };
     const auto& cells = c.integer("virtual.cells");
+    if (cells.size() % 3 != 0) refuse("virtual.cells is not a list of index triples");
     Mesh mesh;
     mesh.dim = Dim;
-    for (std::size_t i = 0; i + 2 < cells.size(); i += 3)
+    const auto n = std::int64_t(real_.size());
+    for (std::size_t i = 0; i + 2 < cells.size(); i += 3) {
+      for (int k = 0; k < CORNERS; ++k) {
+        const std::int64_t a = cells[i + std::size_t(k)];
+        if (a < 0 || a >= n)
+          refuse("virtual cell " + std::to_string(i / 3) + " names real particle " +
+                 std::to_string(a) + ", outside [0, " + std::to_string(n) + ")");
+        for (int l = 0; l < k; ++l)
+          if (cells[i + std::size_t(l)] == a)
+            refuse("virtual cell " + std::to_string(i / 3) + " repeats a vertex");
+      }
       mesh.cells.push_back({int(cells[i]), int(cells[i + 1]), int(cells[i + 2])});
-    if (c.reals.count("virtual.weight")) mesh.weight = c.real("virtual.weight");
+    }
+    if (c.reals.count("virtual.weight")) {
+      mesh.weight = c.real("virtual.weight");
+      if (mesh.weight.size() != mesh.cells.size())
+        refuse("virtual.weight has " + std::to_string(mesh.weight.size()) + " values for " +
+               std::to_string(mesh.cells.size()) + " cells");
+    }
+    const std::int64_t step = c.integer("solver.step").at(0);
+    const double t = c.real("solver.time").at(0);
+    if (step < 0) refuse("solver.step is negative");
+    if (!(t == t0_ + double(step) * dt_))
+      refuse("solver.time " + std::to_string(t) + " s is not step " + std::to_string(step) +
+             " × dt " + std::to_string(dt_) + " s (a checkpoint of another time step)");
+    if (c.integer("solver.retriangulations").at(0) < 0)
+      refuse("solver.retriangulations is negative");
     set_mesh(mesh);
     const char* axis[3] = {"x", "y", "z"};
     for (int d = 0; d < Dim; ++d) {
-      fill(real_.position(d), c.real(std::string("real.position_") + axis[d]));
-      fill(real_.velocity(d), c.real(std::string("real.velocity_") + axis[d]));
-      fill(disp_[d], c.real(std::string("real.displacement_") + axis[d]));
+      fill(real_.position(d), std::string("real.position_") + axis[d]);
+      fill(real_.velocity(d), std::string("real.velocity_") + axis[d]);
+      fill(disp_[d], std::string("real.displacement_") + axis[d]);
     }
-    for (int k = 0; k < NS; ++k) fill(real_.stress(k), c.real("real.stress_" + std::to_string(k)));
-    fill(area0_, c.real("virtual.initial_measure"));
+    for (int k = 0; k < NS; ++k) fill(real_.stress(k), "real.stress_" + std::to_string(k));
+    fill(area0_, "virtual.initial_measure");
     mesh_fresh_ = false;
-    step_ = long(c.integer("solver.step").at(0));
+    step_ = long(step);
     retriangulations_ = int(c.integer("solver.retriangulations").at(0));
-    t_ = c.real("solver.time").at(0);
+    t_ = t;
     update_geometry();  // recomputes the volumes from the restored positions, as the run did
     update_weights();
   }
@@ -217,19 +257,16 @@ class Solver {
     const auto m = real_.mass();
     const auto vol = real_.volume();
     const auto law = law_;
-    double kin = 0, strain = 0;
-    Kokkos::parallel_reduce(
-        "tsph::diagnostics::energy", Kokkos::RangePolicy<ExecSpace>(exec_, 0, real_.size()),
-        KOKKOS_LAMBDA(const int i, double& k, double& e) {
+    const auto sum = fixed_order_sum<2>(
+        "tsph::diagnostics::energy", exec_, real_.size(), KOKKOS_LAMBDA(const int i, double* acc) {
           Scalar v2 = 0;
           for (int d = 0; d < Dim; ++d) v2 += v[d](i) * v[d](i);
           Scalar si[NS];
           for (int c = 0; c < NS; ++c) si[c] = s[c](i);
-          k += 0.5 * double(m(i) * v2);
-          e += double(vol(i) * law.energy_density(si));
-        },
-        kin, strain);
-    return {kin, strain};
+          acc[0] += 0.5 * double(m(i) * v2);
+          acc[1] += double(vol(i) * law.energy_density(si));
+        });
+    return {sum[0], sum[1]};
   }
 
   /// Power of the tractions on the body, ∮ (σ n)·v dA per unit thickness (2D) or section (1D):
@@ -242,10 +279,10 @@ class Solver {
     const auto s = real_.stresses();
     const auto x = real_.positions();
     const auto f = facets_;
-    double power = 0;
-    Kokkos::parallel_reduce(
-        "tsph::diagnostics::boundary_power", Kokkos::RangePolicy<ExecSpace>(exec_, 0, f.extent(0)),
-        KOKKOS_LAMBDA(const int k, double& p) {
+    return fixed_order_sum<1>(
+        "tsph::diagnostics::boundary_power", exec_, f.extent(0),
+        KOKKOS_LAMBDA(const int k, double* acc) {
+          double& p = acc[0];
           captures(v, s, x, f);
           if constexpr (Dim == 1) {
             const int a = f(k, 0), o = f(k, 1);
@@ -267,9 +304,7 @@ class Solver {
             }
             p += 0.5 * pk;
           }
-        },
-        power);
-    return power;
+        })[0];
   }
 
   /// The real particles on a boundary facet (host), 1 or 0 per particle.
@@ -652,13 +687,17 @@ class Solver {
     const auto weight = cell_weight_;
     const bool weighted = cell_weight_.extent(0) > 0;
     const bool fresh = mesh_fresh_;
+    // The quality bounds trigger re-triangulation of cells that moving particles deformed; the
+    // initial layout's own cells are measured against nothing (fixed particles never move;
+    // build_initial_state refuses a moving-particle layout already past virtual.max_aspect).
+    const bool initial = fresh && step_ == 0;
     const Scalar min_ratio = Scalar(scene_.virtuals.min_area_ratio);
     const Scalar max_aspect = Scalar(scene_.virtuals.max_aspect);
     int first = INT_MAX;
     Kokkos::parallel_reduce(
         "tsph::geometry::virtual", Kokkos::RangePolicy<ExecSpace>(exec_, 0, virt_.size()),
         KOKKOS_LAMBDA(const int c, int& worst) {
-          captures(x, vx, cells, area0, weight, weighted, fresh, min_ratio, max_aspect);
+          captures(x, vx, cells, area0, weight, weighted, fresh, initial, min_ratio, max_aspect);
           Scalar measure;
           bool degraded = false;
           if constexpr (Dim == 1) {
@@ -679,8 +718,9 @@ class Solver {
             const Scalar e3x = e2x - e1x, e3y = e2y - e1y, l3 = e3x * e3x + e3y * e3y;
             const Scalar lmax = l1 > l2 ? (l1 > l3 ? l1 : l3) : (l2 > l3 ? l2 : l3);
             // aspect = longest edge / its altitude = lmax² / (2 A)
-            degraded = !(measure > 0) || measure < min_ratio * area0(c) ||
-                       lmax > max_aspect * 2 * measure;
+            degraded =
+                !(measure > 0) ||
+                (!initial && (measure < min_ratio * area0(c) || lmax > max_aspect * 2 * measure));
           }
           vvol(c) = weighted ? measure * weight(c) : measure;
           if (degraded && c < worst) worst = c;
@@ -770,10 +810,11 @@ class Solver {
     auto h = set.to_host();
     throw GeometryFailure(
         std::string("at step ") + std::to_string(step_) + ": the correction matrix of " + which +
-        " particle " + std::to_string(r.singular_target) + " at " +
-        position_text(h, r.singular_target) + " is singular or badly conditioned (" +
-        std::to_string(r.singular_neighbours) +
-        " neighbours): raise kernel.support_ratio or check the particle layout");
+            " particle " + std::to_string(r.singular_target) + " at " +
+            position_text(h, r.singular_target) + " is singular or badly conditioned (" +
+            std::to_string(r.singular_neighbours) +
+            " neighbours): raise kernel.support_ratio or check the particle layout",
+        "kernel.support_ratio");
   }
 
   /// Runs add(sums, source, a, g̃) over every pair of every target, then finish(target, sums),
