@@ -146,10 +146,6 @@ for sig in TERM INT; do
   check "SIG$sig: the folder resumes (scene from stdin) and equals the uninterrupted run" \
     same_outputs "$tmp/ref" "$dir" probes.csv energy.csv snapshots.pvd "snapshots/$(last_snapshot "$tmp/ref")"
 done
-# The resumed run kept the cadence of 1000 steps: its checkpoint is at the last multiple.
-"$engine" run --resume "$tmp/sig_INT" >"$tmp/log" 2>&1
-check "a resume keeps the checkpoint cadence it was started with (resumes at step 8000)" \
-  has "$tmp/log" "resumed at step 8000 "
 
 # ---- Resume: what it accepts ----------------------------------------------------------------
 "$engine" run "$long" --out "$tmp/r" --checkpoint-every 1000 "${long_sets[@]}" \
@@ -171,6 +167,11 @@ rate=$(sed -n 's/.*"particle_steps_per_s": *\([0-9.e+]*\).*/\1/p' "$tmp/r/summar
 wall=$(sed -n 's/.*"wall_s": *\([0-9.e+-]*\).*/\1/p' "$tmp/r/summary.json")
 check "the rate counts this process's steps (4001 × (9000 − $steps) / wall)" \
   awk -v r="$rate" -v w="$wall" -v s="$steps" 'BEGIN { e = 4001 * (9000 - s) / w; exit !(r > 0.99 * e && r < 1.01 * e) }'
+# The extension (from step 4000 to 9000) was resumed without --checkpoint-every: it kept the
+# cadence of 1000 steps, so its last checkpoint is at step 8000.
+"$engine" run --resume "$tmp/r" >"$tmp/log" 2>&1
+check "a resume keeps the checkpoint cadence it was started with (the next resumes at step 8000)" \
+  has "$tmp/log" "resumed at step 8000 "
 # An edited scene file: the resume warns and continues the stored scene.
 cp "$short" "$tmp/scene.toml"
 "$engine" run "$tmp/scene.toml" --out "$tmp/edited" --checkpoint-every 100 >/dev/null 2>&1

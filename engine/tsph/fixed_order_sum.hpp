@@ -10,15 +10,21 @@
 
 namespace tsph {
 
+template <class ExecSpace>
+using SumScratch = Kokkos::View<double**, Kokkos::LayoutRight, typename ExecSpace::memory_space>;
+
 /// Σ_i f(i, acc) over i in [0, n): f adds its terms to acc[0..K). The result is the same bits
-/// on every thread count (and Serial, OpenMP or a GPU).
+/// on every thread count (and Serial, OpenMP or a GPU). `scratch` holds the block sums between
+/// calls (grown when too small), so a sum taken every step allocates nothing.
 template <int K, class ExecSpace, class F>
 std::array<double, K> fixed_order_sum(const char* name, const ExecSpace& exec, std::size_t n,
-                                      const F& f) {
+                                      const F& f, SumScratch<ExecSpace>& scratch) {
   constexpr std::size_t BLOCK = 512;
   const std::size_t blocks = (n + BLOCK - 1) / BLOCK;
-  Kokkos::View<double**, Kokkos::LayoutRight, typename ExecSpace::memory_space> partial(
-      Kokkos::view_alloc(Kokkos::WithoutInitializing, "tsph::fixed_order_sum"), blocks, K);
+  if (scratch.extent(0) < blocks || scratch.extent(1) < std::size_t(K))
+    scratch = SumScratch<ExecSpace>(
+        Kokkos::view_alloc(Kokkos::WithoutInitializing, "tsph::fixed_order_sum"), blocks, K);
+  const auto partial = scratch;
   Kokkos::parallel_for(
       name, Kokkos::RangePolicy<ExecSpace>(exec, 0, blocks), KOKKOS_LAMBDA(const std::size_t b) {
         double acc[K];
@@ -32,6 +38,14 @@ std::array<double, K> fixed_order_sum(const char* name, const ExecSpace& exec, s
   for (std::size_t b = 0; b < blocks; ++b)
     for (int k = 0; k < K; ++k) sum[k] += h(b, k);
   return sum;
+}
+
+/// The same with a scratch of its own (allocated per call).
+template <int K, class ExecSpace, class F>
+std::array<double, K> fixed_order_sum(const char* name, const ExecSpace& exec, std::size_t n,
+                                      const F& f) {
+  SumScratch<ExecSpace> scratch;
+  return fixed_order_sum<K>(name, exec, n, f, scratch);
 }
 
 }  // namespace tsph

@@ -258,14 +258,16 @@ class Solver {
     const auto vol = real_.volume();
     const auto law = law_;
     const auto sum = fixed_order_sum<2>(
-        "tsph::diagnostics::energy", exec_, real_.size(), KOKKOS_LAMBDA(const int i, double* acc) {
+        "tsph::diagnostics::energy", exec_, real_.size(),
+        KOKKOS_LAMBDA(const int i, double* acc) {
           Scalar v2 = 0;
           for (int d = 0; d < Dim; ++d) v2 += v[d](i) * v[d](i);
           Scalar si[NS];
           for (int c = 0; c < NS; ++c) si[c] = s[c](i);
           acc[0] += 0.5 * double(m(i) * v2);
           acc[1] += double(vol(i) * law.energy_density(si));
-        });
+        },
+        sum_scratch_);
     return {sum[0], sum[1]};
   }
 
@@ -304,7 +306,8 @@ class Solver {
             }
             p += 0.5 * pk;
           }
-        })[0];
+        },
+        sum_scratch_)[0];
   }
 
   /// The real particles on a boundary facet (host), 1 or 0 per particle.
@@ -1146,6 +1149,7 @@ class Solver {
   Scene scene_;
   ExecSpace exec_;
   double dt_ = 0, t_ = 0, t0_ = 0;
+  mutable SumScratch<ExecSpace> sum_scratch_;  // the block sums of energy() and boundary_power()
   long step_ = 0;
   Elasticity<Dim, Scalar> law_;
   Scalar nu_bar_ = 0, e_bar_ = 0, radius_ = 0;
