@@ -43,14 +43,12 @@ if(TSPH_BUILD_TESTS)
   # END acc
 endif()
 
-# BEGIN tensile
+# ---- tensile ----
 # Driver of the tensile-instability and spinning-disk studies (bench/studies/tensile.py).
 add_executable(tsph_tensile_study tensile_study.cpp)
 target_link_libraries(tsph_tensile_study PRIVATE tsph::engine)
-# END tensile
 
-# BEGIN step_matrix
+# ---- step_matrix ----
 # The one-step map of a fixed-particle scene as a matrix (bench/studies/step_matrix.py).
 add_executable(tsph_step_matrix step_matrix.cpp)
 target_link_libraries(tsph_step_matrix PRIVATE tsph::engine)
-# END step_matrix

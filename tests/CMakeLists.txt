@@ -12,16 +12,15 @@ endfunction()
 
 tsph_kokkos_test(unit_foundation test_particle_set.cpp test_cell_list.cpp)
 
-# BEGIN scene (owner: scene parser)
+# ---- scene ----
 # Plain GoogleTest, no Kokkos: the scene parser is host-only. TSPH_SOURCE_DIR finds cases/ and
 # the bad-scene corpus tests/scenes/bad/.
 add_executable(unit_scene test_scene.cpp)
 target_link_libraries(unit_scene PRIVATE tsph::host GTest::gtest_main)
 target_compile_definitions(unit_scene PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME unit_scene COMMAND unit_scene)
-# END scene
 
-# BEGIN output (owner: output)
+# ---- output ----
 add_executable(unit_output test_output.cpp)
 target_link_libraries(unit_output PRIVATE tsph::host nlohmann_json::nlohmann_json GTest::gtest_main)
 add_test(NAME unit_output COMMAND unit_output)
@@ -34,24 +33,21 @@ add_test(NAME output.vtk_readback
          COMMAND sh -c "rm -rf \"$1\" && mkdir -p \"$1\" && \"$2\" \"$1\" && /usr/bin/python3 \"$3\" \"$1\" --expect-points 7 --sample"
                  sh ${CMAKE_CURRENT_BINARY_DIR}/vtk_sample $<TARGET_FILE:write_sample_vtp>
                  ${CMAKE_CURRENT_SOURCE_DIR}/vtk_readback.py)
-# END output
 
-# BEGIN reference (owner: serial reference)
+# ---- reference ----
 add_library(tsph_reference STATIC reference/reference_solver.cpp)
 target_include_directories(tsph_reference PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tsph_reference PUBLIC tsph::host Eigen3::Eigen)
 add_executable(unit_reference test_reference_solver.cpp)
 target_link_libraries(unit_reference PRIVATE tsph_reference GTest::gtest_main)
 add_test(NAME unit_reference COMMAND unit_reference)
-# END reference
 
-# BEGIN solver (owner: solver)
+# ---- solver ----
 tsph_kokkos_test(unit_solver test_solver.cpp)
 target_link_libraries(unit_solver PRIVATE tsph_reference)
 target_compile_definitions(unit_solver PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# END solver
 
-# BEGIN solver-tests (owner: solver tests)
+# ---- solver-tests ----
 tsph_kokkos_test(unit_kernels test_kernels.cpp test_position_relaxation.cpp)
 tsph_kokkos_test(unit_patch test_patch.cpp)
 tsph_kokkos_test(unit_objectivity test_objectivity.cpp)
@@ -76,7 +72,6 @@ add_test(NAME output.vtk_readback_run
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/vtk_readback.py
                  ${CMAKE_CURRENT_BINARY_DIR}/cases_out/shock_bar --expect-points 101)
 set_tests_properties(output.vtk_readback_run PROPERTIES FIXTURES_REQUIRED cases_output)
-# END solver-tests
 
 # The run folder's contract (docs/run_folder.md): reuse and locks, FIFOs and stdin, signals,
 # what a resume accepts, damaged checkpoints, energy.csv's bits on 1 and 2 threads.
@@ -107,7 +102,7 @@ add_test(NAME cli.checkpoint_high_order_filter
                  ${PROJECT_SOURCE_DIR}/cases high_order)
 set_tests_properties(cli.checkpoint_high_order_filter PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
 
-# BEGIN stab (owner: stability suite)
+# ---- stability ----
 # cases/stability/*.toml through run_scene and the Solver, outputs under
 # ${CMAKE_CURRENT_BINARY_DIR}/stability_out; one run (shared output directories), on 1 thread:
 # the problems are small (51 to 8241 particles), and spinning threads on a loaded CI machine
@@ -118,9 +113,8 @@ target_compile_definitions(unit_stability PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOU
                                                   TSPH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 add_test(NAME unit_stability COMMAND unit_stability --kokkos-threads=1)
 set_tests_properties(unit_stability PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
-# END stab
 
-# BEGIN tip (owner: crack tip mode)
+# ---- crack tip ----
 # The odd–even crack-tip mode (method.md §9): the metric on synthetic fields, the tip filter on
 # the half model to 10 t_c (runs of 445 steps at 0.05 m, two at 0.025 m), the filter of order 16
 # meeting issue 6's target, Serial against OpenMP bit for bit.
@@ -137,9 +131,8 @@ add_test(NAME unit_tip_mode_fine COMMAND unit_tip_mode --kokkos-threads=2
          --gtest_filter=TipMode.TargetMetAtAnEighthOfTheSpacing:TipMode.HighOrderFilterMeetsTheTargetAtAQuarterOfTheSpacing)
 set_tests_properties(unit_tip_mode_fine PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false"
                      LABELS long TIMEOUT 2400)
-# END tip
 
-# BEGIN hostile (owner: hostile input)
+# ---- hostile input ----
 # libFuzzer target for the scene parser and validator, built by clang++ whatever compiler the
 # main build uses: its two host-only sources are compiled directly and linked with the same
 # toml++ library as the engine. Without clang++ and its libFuzzer runtime (Debian: clang,
@@ -225,9 +218,8 @@ else()
     set_tests_properties(fuzz.${_t} PROPERTIES SKIP_RETURN_CODE 77)
   endforeach()
 endif()
-# END hostile
 
-# BEGIN tensile
+# ---- tensile ----
 # Tensile-instability baselines and the spinning disk (docs/stability/tensile.md): one run each
 # (the cases are small end-to-end runs, not per-backend unit tests). The disk's revolution is
 # 42 000 steps of 347 particles: one thread, since two only wait for each other at that size.
@@ -239,9 +231,8 @@ endforeach()
 add_test(NAME unit_tensile COMMAND unit_tensile --kokkos-threads=2)
 add_test(NAME unit_disk COMMAND unit_disk --kokkos-threads=1)
 set_tests_properties(unit_tensile unit_disk PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
-# END tensile
 
-# BEGIN cantilever (owner: stability suite)
+# ---- cantilever ----
 # End-to-end suites run once, on 1 thread (as unit_stability), with Eigen and the source and
 # build directories: tests/test_NAME.cpp as unit_NAME.
 function(tsph_single_run_test name)
@@ -259,4 +250,3 @@ tsph_single_run_test(cantilever)
 # Linear stability by eigenvalues (engine/tsph/step_matrix.hpp, docs/stability/step_matrix.md):
 # dense step matrices of up to 3645 states and their eigenvalues, one long run.
 tsph_single_run_test(step_matrix)
-# END cantilever

@@ -156,7 +156,7 @@ class Engine:
         self.engine, self.runs_dir = engine, runs_dir
 
     def argv(self, scene, threads, out, sets):
-        a = [self.engine, "--threads", str(threads), "run", os.path.join(ROOT, scene), "--out", out]
+        a = [self.engine, "--threads", str(threads), "run", "--overwrite", os.path.join(ROOT, scene), "--out", out]
         for kv in sets:
             a += ["--set", kv]
         return a

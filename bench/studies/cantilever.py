@@ -108,7 +108,7 @@ def read(path):
 def run(label, scene, sets, tmp):
     out = os.path.join(tmp, label)
     cmd = [os.path.join(os.environ.get("TSPH_BUILD", os.path.join(ROOT, "build", "openmp")),
-                        "engine", "tsph-engine"), "run", scene, "--out", out]
+                        "engine", "tsph-engine"), "run", "--overwrite", scene, "--out", out]
     for s in sets:
         cmd += ["--set", s]
     env = dict(os.environ, OMP_NUM_THREADS="1", OMP_PROC_BIND="false")

@@ -81,7 +81,7 @@ def steady_sets():
 
 def run(out, courant, revolutions, snapshots, sets=()):
     """The scene at rings 5 with `snapshots` snapshots over `revolutions`; returns the step."""
-    probe = subprocess.run([ENGINE, "run", SCENE, "--out", out + "_probe", "--set",
+    probe = subprocess.run([ENGINE, "run", "--overwrite", SCENE, "--out", out + "_probe", "--set",
                             f"particles.rings={RINGS}", "--set", f"time.courant={courant}",
                             "--set", "time.end_s=1e-9", "--set", "output.progress=false"],
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -91,7 +91,7 @@ def run(out, courant, revolutions, snapshots, sets=()):
         dt = json.load(f)["dt_s"]
     steps = int(round(revolutions * REV / dt))
     every = max(1, steps // snapshots)
-    cmd = [ENGINE, "run", SCENE, "--out", out, "--set", f"particles.rings={RINGS}",
+    cmd = [ENGINE, "run", "--overwrite", SCENE, "--out", out, "--set", f"particles.rings={RINGS}",
            "--set", f"time.courant={courant}", "--set", f"time.end_s={steps * dt!r}",
            "--set", f"output.snapshot_every={every}", "--set", "output.progress=false"] + list(sets)
     p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,

@@ -104,7 +104,7 @@ class Runner:
 
     def argv(self, name):
         s = self.specs[name]
-        a = [self.engine, "--threads", "1", "run", s["scene"], "--out", s["out"]]
+        a = [self.engine, "--threads", "1", "run", "--overwrite", s["scene"], "--out", s["out"]]
         for kv in s["sets"]:
             a += ["--set", kv]
         return a

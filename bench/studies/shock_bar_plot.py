@@ -29,7 +29,7 @@ def main():
     engine = os.path.join(os.environ.get("TSPH_BUILD", os.path.join(ROOT, "build", "openmp")),
                           "engine", "tsph-engine")
     run_dir = os.path.join(ROOT, "out", "shock_bar_run")  # engine outputs stay out of docs/
-    subprocess.run([engine, "run", os.path.join(ROOT, "cases", "shock_bar.toml"), "--out", run_dir],
+    subprocess.run([engine, "run", "--overwrite", os.path.join(ROOT, "cases", "shock_bar.toml"), "--out", run_dir],
                    check=True)
     with open(os.path.join(run_dir, "probes.csv")) as f:
         rows = list(csv.DictReader(f))

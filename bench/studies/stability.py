@@ -61,7 +61,7 @@ CASES = {
 def run(scene, sets, tmp, threads=1):
     """Runs the engine; returns (summary dict or None, exit code, out dir)."""
     out = tempfile.mkdtemp(dir=tmp)
-    cmd = [ENGINE, "--threads", str(threads), "run", os.path.join(ROOT, scene), "--out", out,
+    cmd = [ENGINE, "--threads", str(threads), "run", "--overwrite", os.path.join(ROOT, scene), "--out", out,
            "--set", "output.snapshot_every=0", "--set", "output.progress=false",
            "--set", "allow_unstable=true"]
     for s in sets:

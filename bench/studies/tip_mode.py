@@ -108,7 +108,7 @@ def highpass_map(snapshot):
 
 def run_engine(out, sets):
     """One run of the scene with `sets` overrides into `out`: (sif.csv columns, summary.json)."""
-    cmd = [ENGINE, "run", SCENE, "--out", out]
+    cmd = [ENGINE, "run", "--overwrite", SCENE, "--out", out]
     for x in sets:
         cmd += ["--set", x]
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,

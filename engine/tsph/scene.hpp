@@ -14,7 +14,8 @@
 //                                             prescription (method.md §5): an edge without one is
 //                                             not free but unprescribed, and unstable
 //                                             (README, Stability suite); refused unless set
-//   precision = "double" | "float"            ["double"] scalar type of the particle fields
+//   precision = "double" | "float"            ["double"] scalar type of the particle fields;
+//                                             E², ρ² and c² must be normal numbers of it
 //
 //   [material]
 //   model = "bar" | "plane-stress" | "plane-strain"
@@ -51,7 +52,7 @@
 //
 //   [time]
 //   courant = 1.0      or      dt_s = 5e-5    exactly one of them; C = c Δt / Δx_min
-//   end_s = 0.02                              > 0
+//   end_s = 0.02                              ≥ one time step
 //   step2_geometry = "start" | "midpoint"     ["start"] the positions step 2's gradients refer
 //                                             to, with moving particles: tⁿ (where the step's
 //                                             weights are computed), or t^{n+½}, pulled forward
@@ -105,7 +106,8 @@
 //     { sine = A, frequency_hz = f, phase_rad = 0, offset = 0 }   offset + A sin(2πft + phase)
 //   traction_normal = [nx, ny]                [none] marks a traction edge with this outward
 //                                             normal: σ_tt follows the constrained law (§5.4);
-//                                             [1, 0], [-1, 0], [0, 1] or [0, -1]. A group that
+//                                             [1, 0], [-1, 0], [0, 1] or [0, -1], refused where
+//                                             the group's boundary faces the other axis. A group that
 //                                             prescribes σ_nn and σ_nt of an axis edge
 //                                             (stress_yy + stress_xy without stress_xx, or
 //                                             stress_xx + stress_xy without stress_yy) is a
@@ -130,8 +132,10 @@
 //                                             (a clamped side), is this side's own
 //
 //   [[probe]]                                 time series of the fields at the real particle
-//   name = "end"                              nearest to `at_m` (refused farther than the
+//                                             nearest to `at_m` (refused farther than the
 //                                             longest cell edge: off the body)
+//   name = "end"                              no comma, quote or control character (it heads
+//                                             the columns of probes.csv)
 //   at_m = [1.0] | [x, y]
 //
 //   [virtual]                                 virtual-particle placement (method.md §6)
