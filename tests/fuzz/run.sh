@@ -15,16 +15,8 @@ root=$(cd "$here/../.." && pwd)
 seconds=${1:-600}
 [ $# -gt 0 ] && shift
 work=${FUZZ_WORK:-$root/build/fuzz/work}
-bin=${FUZZ_SCENE:-}
-if [ -z "$bin" ]; then
-  if [ ! -f "$root/build/fuzz/build.ninja" ]; then
-    cmake -S "$root" -B "$root/build/fuzz" -G Ninja -DCMAKE_BUILD_TYPE=Release \
-      -DTSPH_BUILD_BENCH=OFF >/dev/null
-  fi
-  cmake --build "$root/build/fuzz" --target fuzz_scene
-  bin=$root/build/fuzz/tests/fuzz/fuzz_scene
-fi
-[ -x "$bin" ] || { echo "run.sh: no fuzz binary at $bin" >&2; exit 2; }
+. "$here/fuzz_binary.sh"
+bin=$(fuzz_binary fuzz_scene "${FUZZ_SCENE:-}") || exit 2
 
 mkdir -p "$work/corpus" "$work/seeds"
 cp "$root"/tests/scenes/bad/*.toml "$root"/tests/scenes/bad/layout/*.toml "$work/seeds/"

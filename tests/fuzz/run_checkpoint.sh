@@ -14,16 +14,8 @@ seconds=${1:-600}
 [ $# -gt 0 ] && shift
 work=${FUZZ_WORK:-$root/build/fuzz/work_checkpoint}
 engine=${TSPH_ENGINE:-$root/build/openmp/engine/tsph-engine}
-bin=${FUZZ_CHECKPOINT:-}
-if [ -z "$bin" ]; then
-  if [ ! -f "$root/build/fuzz/build.ninja" ]; then
-    cmake -S "$root" -B "$root/build/fuzz" -G Ninja -DCMAKE_BUILD_TYPE=Release \
-      -DTSPH_BUILD_BENCH=OFF >/dev/null
-  fi
-  cmake --build "$root/build/fuzz" --target fuzz_checkpoint
-  bin=$root/build/fuzz/tests/fuzz/fuzz_checkpoint
-fi
-[ -x "$bin" ] || { echo "run_checkpoint.sh: no fuzz binary at $bin" >&2; exit 2; }
+. "$here/fuzz_binary.sh"
+bin=$(fuzz_binary fuzz_checkpoint "${FUZZ_CHECKPOINT:-}") || exit 2
 
 mkdir -p "$work/corpus" "$work/seeds"
 n=0
