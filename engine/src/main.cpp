@@ -3,7 +3,6 @@
 // folder, checkpoint), 3 a run that failed (blow-up), 128 + signal for an interrupted run.
 #include <Kokkos_Core.hpp>
 
-#include <sys/stat.h>
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <csignal>
@@ -40,18 +39,6 @@ void install_signal_handlers() {
 int refuse(const std::exception& e) {
   std::cerr << "tsph: error: " << e.what() << "\n";
   return 2;
-}
-
-/// True when `path` is a regular file whose bytes differ from `text` (a scene edited since the
-/// run started). Only regular files are read: a FIFO or a pipe is not read a second time.
-bool scene_file_changed(const std::string& path, const std::string& text) {
-  struct stat st {};
-  if (path.empty() || ::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return false;
-  try {
-    return tsph::read_scene_text(path) != text;
-  } catch (const tsph::SceneError&) {
-    return false;
-  }
 }
 
 /// The out-of-memory message: what failed, what the scene asks for, what the machine has.
@@ -163,13 +150,6 @@ int main(int argc, char** argv) {
     };
     options.interrupt = &interrupted;
     install_signal_handlers();
-    if (resuming) {
-      const tsph::Checkpoint c = tsph::read_checkpoint(tsph::checkpoint_path(resume_dir));
-      if (scene_file_changed(c.string("scene.file"), c.string("scene.text")))
-        std::cerr << "tsph: warning: " << c.string("scene.file")
-                  << " has changed since the run started; the resume continues the scene "
-                     "stored in the checkpoint\n";
-    }
     const tsph::RunSummary s =
         resuming ? tsph::resume_run(resume_dir, options) : tsph::run_scene(scene, options);
     const std::string& dir = options.out_dir;

@@ -1,5 +1,8 @@
 // run_scene: the one table that turns a run-time scene into a template instantiation.
+#include <sys/stat.h>
+
 #include <cmath>
+#include <iostream>
 #include <sstream>
 #include <stdexcept>
 
@@ -28,6 +31,17 @@ std::string override_key(const std::string& o) {
   const auto b = k.find_first_not_of(" \t"), e = k.find_last_not_of(" \t");
   return b == std::string::npos ? "" : k.substr(b, e - b + 1);
 }
+/// True when `path` is a regular file whose bytes differ from `text` (a scene edited since the
+/// run started). Only regular files are read: a FIFO or a pipe is not read a second time.
+bool scene_file_changed(const std::string& path, const std::string& text) {
+  struct stat st {};
+  if (path.empty() || ::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return false;
+  try {
+    return read_scene_text(path) != text;
+  } catch (const SceneError&) {
+    return false;
+  }
+}
 }  // namespace
 
 bool resume_accepts(const std::string& o) {
@@ -49,6 +63,10 @@ RunSummary resume_run(const std::string& dir, RunOptions options) {
     if (!line.empty() && !(options.overrides.size() > 0 && resume_accepts(line)))
       overrides.push_back(line);
   overrides.insert(overrides.end(), options.overrides.begin(), options.overrides.end());
+  if (scene_file_changed(c.string("scene.file"), c.string("scene.text")))
+    std::cerr << "tsph: warning: " << c.string("scene.file")
+              << " has changed since the run started; the resume continues the scene stored in "
+                 "the checkpoint\n";
   const Scene scene = parse_scene(c.string("scene.text"), c.string("scene.file"), overrides);
   options.out_dir = dir;
   options.scene_text = c.string("scene.text");
