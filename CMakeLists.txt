@@ -30,8 +30,14 @@ endif()
 # bits (tests: ReferenceVsParallel, LoopStrategies). The kernels are latency- and
 # bandwidth-bound (README, Benchmarks): the unfused multiply-adds cost little there.
 # TSPH_FP_CONTRACT=ON restores GCC's default, to measure what this costs (README, Benchmarks).
+# GCC's straight-line (SLP) vectoriser still fuses a multiply with an alternating add/subtract
+# into vfmaddsub under -ffp-contract=off (the stress rotations of edge_frame.hpp, in some
+# inlinings only; -mno-fma does not stop it with AVX-512 on), so it is switched off too.
 if(NOT TSPH_BACKEND STREQUAL "Cuda" AND NOT TSPH_FP_CONTRACT)
   target_compile_options(tsph_options INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(tsph_options INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-fno-tree-slp-vectorize>)
+  endif()
 endif()
 
 # Study-only code (the classic-SPH and collocated baselines, the step matrix): bench/study/, for

@@ -18,14 +18,14 @@
 //   GFLOP_per_s, GB_per_s counted flops and bytes (the model below) / time
 //   s_per_particle_step   1 / particle_steps_per_s
 //
-// ---- Flop and byte model (read off engine/tsph/solver.hpp, kernels/tsph/*.hpp) -------------
+// ---- Flop and byte model (read off engine/tsph/solver/taylor_steps.hpp, kernels/tsph/kernels/) ---
 // d = Dim, ns = Voigt size (1D: 1, 2D: 3), S = sizeof(Scalar), nf = d + ns fields per particle
 // (velocity + stress). An FMA counts 2 flops, a divide or sqrt 1 (it costs far more cycles:
 // see the README, Benchmarks). Bytes are the compulsory traffic with perfect reuse of gathered
 // neighbour values (each source value read from memory once per kernel), writes counted once (no
 // write-allocate; a write-allocate cache adds one read per written byte).
 //
-// step1 (targets: virtual, sources: real; solver.hpp Solver::step1):
+// step1 (targets: virtual, sources: real; taylor_steps.hpp taylor_step1):
 //   per pair   loads idx(p) 4 B + a(p), g[0..d)(p) (1+d) S streamed; gathers rv[d], rs[ns],
 //              rm, rvol of j (nf+2 values, cached after the first touch).
 //              FMAs: per field (nf): fv += a f (1), gv += g f (d)  -> nf(1+d); plus
@@ -79,6 +79,7 @@
 #include "tsph/backend.hpp"
 #include "tsph/initial_state.hpp"
 #include "tsph/scene.hpp"
+#include "tsph/run.hpp"
 #include "tsph/solver.hpp"
 #ifdef TSPH_BENCH_REFERENCE
 #include "reference/reference_solver.hpp"
@@ -233,7 +234,7 @@ const Prepared& prepared(int dim, long n, tsph::ParticleOrder order) {
     p->scene = make_scene(dim, n);
     p->scene.particles.order = order;  // build_initial_state applies it
     p->init = tsph::build_initial_state(p->scene);
-    p->dt = p->scene.time.courant * p->init.min_spacing / p->scene.material.wave_speed();
+    p->dt = tsph::scene_dt(p->scene, p->init);
     g_prepared = std::move(p);
   }
   return *g_prepared;
@@ -247,7 +248,7 @@ template <class S>
 struct SolverBox : AnySolver {
   S solver;
   SolverBox(const tsph::Scene& s, const tsph::InitialState& i, double dt, tsph::LoopStrategy st)
-      : solver(s, i, dt, {}, st) {}
+      : solver(tsph::make_state<S>(s, i, dt, {}, st)) {}
 };
 std::unique_ptr<AnySolver> g_solver;
 
@@ -350,25 +351,24 @@ template <int Dim, class Scalar, bool Moving, class Space = Exec>
 void bench(benchmark::State& state, long n, Phase phase, const Knobs& knobs = Knobs()) {
   using Effects = tsph::EffectSet<(Moving ? tsph::effect::moving_particles : 0u) |
                                   (Moving ? tsph::effect::jaumann : 0u)>;
-  using S = tsph::Solver<Dim, Scalar, Effects, Space>;
+  using S = tsph::SolverState<Dim, Scalar, Effects, Space>;
   const std::string key = std::to_string(Dim) + (sizeof(Scalar) == 8 ? "d" : "f") +
                           (Moving ? "m" : "x") + std::to_string(n) + knobs.name() + Space::name();
-  S& solver = solver_for<S>(key, Dim, n, knobs);
-  const double n_real = double(solver.real_count()), n_virt = double(solver.virtual_count()),
-               pairs = double(solver.pair_count());
+  S& st = solver_for<S>(key, Dim, n, knobs);
+  const double n_real = double(st.real.size()), n_virt = double(st.virt.size()),
+               pairs = double(st.to_virtual.list.pairs() + st.to_real.list.pairs());
   const Work work = work_of<Dim, Scalar, Moving>(phase, n_real, n_virt, pairs);
   double elapsed = 0;
   long calls = 0;
-  double t = solver.time();
-  auto& st = solver.state();
+  double t = st.t;
   for (auto _ : state) {
     Kokkos::fence();
     const auto t0 = std::chrono::steady_clock::now();
     switch (phase) {
-      case Phase::Full: solver.step(); break;
+      case Phase::Full: tsph::advance(st); break;
       case Phase::Prescribed:
-        st.boundary.update(st.exec, t + 0.5 * solver.dt(), t + solver.dt());
-        t += solver.dt();
+        st.boundary.update(st.exec, t + 0.5 * st.dt, t + st.dt);
+        t += st.dt;
         break;
       case Phase::Step1:
         tsph::taylor_step1(st);
@@ -382,7 +382,7 @@ void bench(benchmark::State& state, long n, Phase phase, const Knobs& knobs = Kn
       case Phase::Weights:
         tsph::update_weights(st);
         break;
-      case Phase::CheckFinite: solver.check_finite(); break;
+      case Phase::CheckFinite: tsph::check_finite(st); break;
       case Phase::Relax:
         tsph::relax_positions(st);
         break;
@@ -393,7 +393,7 @@ void bench(benchmark::State& state, long n, Phase phase, const Knobs& knobs = Kn
     elapsed += dt;
     ++calls;
   }
-  if (phase == Phase::Full || phase == Phase::Step2) solver.check_finite();  // still sane
+  if (phase == Phase::Full || phase == Phase::Step2) tsph::check_finite(st);  // still sane
   const double c = double(calls);
   state.counters["threads"] = double(Space().concurrency());
   state.counters["real"] = n_real;

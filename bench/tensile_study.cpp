@@ -57,7 +57,7 @@ void tensile_case(const std::string& src, const std::string& name, double scale,
     InitialState init = build_initial_state(scene);
     const double rho_c = scene.material.density * scene.material.wave_speed();
     perturb_velocity(init, 0.01 * std::abs(s0) / rho_c, 11);
-    const double dt = scene_dt(scene, init.min_spacing);
+    const double dt = scene_dt(scene, init);
     const long steps = long(std::lround(scale * scene.time.end / dt));
     std::array<double, voigt_size(Dim)> sigma0{};
     sigma0[0] = sign * s0;
@@ -115,7 +115,7 @@ int disk(const std::string& src, const std::string& path, int every,
     init = build_initial_state(scene);
     free_edge = false;
   }
-  const double dt = scene_dt(scene, init.min_spacing);
+  const double dt = scene_dt(scene, init);
   const long steps = long(std::lround(scene.time.end / dt));
   const double R = 0.5 * scene.particles.size[0];
   const double cx = scene.particles.origin[0] + R, cy = scene.particles.origin[1] + R;
@@ -152,7 +152,7 @@ int disk(const std::string& src, const std::string& path, int every,
       const auto h = host_state_of_set(solver.real());
       const auto [k, e] = solver.energy();
       const DiskSample d =
-          disk_sample(h, solver.time(), init.x, init.y, exact, cx, cy, scene.min_spacing(), k, e);
+          disk_sample(h, solver.time(), init.x, init.y, exact, cx, cy, scene.spacing(), k, e);
       if (n == 0) {
         i0 = d.inertia;
         l0 = d.angular_momentum;
@@ -172,7 +172,7 @@ int disk(const std::string& src, const std::string& path, int every,
       last_cm = d.centre_drift;
       if (4 * n <= steps) quarter_sh = d.shape_disorder;
       last_sh = d.shape_disorder;
-      const double na = non_affine_disorder(h, init.x, init.y, neighbours, scene.min_spacing());
+      const double na = non_affine_disorder(h, init.x, init.y, neighbours, scene.spacing());
       if (4 * n <= steps) quarter_na = na;
       last_na = na;
       worst_na = std::max(worst_na, na);

@@ -12,7 +12,11 @@ add_library(tsph_host STATIC
   src/output.cpp
   src/analytic.cpp
   src/triangulation.cpp
-  src/initial_state.cpp
+  src/initial_state/layout.cpp
+  src/initial_state/cracks.cpp
+  src/initial_state/combinations.cpp
+  src/initial_state/checks.cpp
+  src/initial_state/build.cpp
   src/sif.cpp
   src/checkpoint.cpp
   src/stability.cpp
@@ -46,6 +50,7 @@ endforeach()
 add_library(tsph_engine STATIC
   src/info.cpp
   src/run.cpp
+  src/run/setup.cpp
   ${tsph_run_units}
 )
 target_include_directories(tsph_engine PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -30,7 +30,7 @@ TEST(DiskLayout, RingsTriangulateTheDiskWithoutOutsideCells) {
         DISK, {"particles.rings=" + std::to_string(rings), "particles.centre_m=[0.5, -0.25]"});
     scene.boundaries[0].where.a = {0.5, -0.25, 1.0, 0};  // the rim moves with the centre
     ASSERT_EQ(scene.particles.shape, ParticleShape::Disk);
-    EXPECT_DOUBLE_EQ(scene.min_spacing(), 1.0 / rings);
+    EXPECT_DOUBLE_EQ(scene.spacing(), 1.0 / rings);
     const InitialState init = build_initial_state(scene);
     std::size_t expected = 1;
     int outer = 0;
@@ -68,7 +68,7 @@ TEST(DiskLayout, RingsTriangulateTheDiskWithoutOutsideCells) {
     // The Solver re-triangulates above aspect 10; measured worst: 1.15 (1 ring), 2.03 (3, 10).
     std::cout << "[ measured ] rings " << rings << ": " << init.size() << " particles, "
               << init.mesh.cells.size() << " cells, worst aspect " << worst_aspect
-              << ", min spacing " << init.min_spacing << "\n";
+              << ", min spacing " << init.shortest_spacing << "\n";
     EXPECT_LT(worst_aspect, scene.virtuals.max_aspect);
     for (double v : init.volume) EXPECT_GT(v, 0);
   }
@@ -118,7 +118,7 @@ TEST(DiskLayout, NonAffineDisorderSeesOnlyParticleScaleIrregularity) {
   const Scene scene = load_scene(DISK, {"particles.rings=4", "particles.jitter=0.2"});
   const InitialState init = build_initial_state(scene);
   const auto nb = mesh_neighbours(init.mesh, init.size());
-  const double dx = scene.min_spacing(), c = std::cos(0.7), s = std::sin(0.7);
+  const double dx = scene.spacing(), c = std::cos(0.7), s = std::sin(0.7);
   HostState<2> h;
   h.x[0].resize(init.size());
   h.x[1].resize(init.size());
@@ -166,7 +166,7 @@ DiskRun spin(const std::vector<std::string>& ov, Edge edge, long steps, int ever
     init = build_initial_state(scene);
   }
   DiskRun run;
-  run.dt = scene_dt(scene, init.min_spacing);
+  run.dt = scene_dt(scene, init);
   const double omega = scene.initial[int(Component::VelocityY)].vector[0];
   const CentrifugalDisk exact{1.0, omega, scene.material.density, scene.material.poisson_ratio,
                               false};
@@ -181,9 +181,9 @@ DiskRun spin(const std::vector<std::string>& ov, Edge edge, long steps, int ever
         const auto [k, e] = solver.energy();
         const auto h = host_state_of_set(solver.real());
         const DiskSample d = disk_sample(h, solver.time(), init.x, init.y, exact, 0, 0,
-                                         scene.min_spacing(), k, e);
+                                         scene.spacing(), k, e);
         run.non_affine.push_back(
-            non_affine_disorder(h, init.x, init.y, neighbours, scene.min_spacing()));
+            non_affine_disorder(h, init.x, init.y, neighbours, scene.spacing()));
         if (n == 0) {
           run.l0 = d.angular_momentum;
           run.e0 = k + e;
@@ -263,9 +263,9 @@ TEST(OutwardEdge, PressurizedDiskStaysAtRestAndFreeEdgeDoesNot) {
                                     "effects=[]"});
     ASSERT_EQ(scene.boundaries.size(), 1u);
     ASSERT_TRUE(scene.boundaries[0].outward);
-    scene.boundaries[0].stress_nn.value = load;
+    scene.boundaries[0].turning.stress_nn.value = load;
     const InitialState init = build_initial_state(scene);
-    const double dt = scene_dt(scene, init.min_spacing);
+    const double dt = scene_dt(scene, init);
     Solver<2, double, EffectSet<tsph::effect::none>, Kokkos::DefaultExecutionSpace> solver(
         scene, init, dt);
     for (int n = 0; n < 20; ++n) solver.step();
@@ -277,7 +277,7 @@ TEST(OutwardEdge, PressurizedDiskStaysAtRestAndFreeEdgeDoesNot) {
                         std::abs(h.s[2][i])});
     }
     // The velocity one unbalanced step of a 1e6 Pa jump over Δx gives: Δt·1e6/(ρΔx).
-    const double vscale = dt * 1e6 / (scene.material.density * scene.min_spacing());
+    const double vscale = dt * 1e6 / (scene.material.density * scene.spacing());
     std::cout << "[ measured ] σ_nn = " << load << " Pa on the rim, 20 steps: max |v| " << vmax
               << " (scale " << vscale << "), max |Δσ| " << dsmax << " Pa\n";
     if (load != 0) {
@@ -323,7 +323,7 @@ TEST(OutwardEdge, RimNeighboursAndInteriorParticlesRejected) {
 DiskRun one_revolution(const std::vector<std::string>& ov, int every) {
   const Scene scene = load_scene(DISK, ov);
   const InitialState init = build_initial_state(scene);
-  const long steps = long(std::lround(scene.time.end / scene_dt(scene, init.min_spacing)));
+  const long steps = long(std::lround(scene.time.end / scene_dt(scene, init)));
   DiskRun run = spin(ov, Edge::Scene, steps, every);
   if (!run.failure.empty()) return run;
   EXPECT_LT(run.max_l_drift, 1e-4);
@@ -381,11 +381,11 @@ TEST(SpinningDisk, NonAffineDriftShrinksUnderRefinement) {
                                       "time.end_s=0.039269908169872414"};  // 1/16 revolution
     const Scene scene = load_scene(DISK, ov);
     const InitialState init = build_initial_state(scene);
-    const long steps = long(std::lround(scene.time.end / scene_dt(scene, init.min_spacing)));
+    const long steps = long(std::lround(scene.time.end / scene_dt(scene, init)));
     const DiskRun run = spin(ov, Edge::Scene, steps, int(steps / 16));
     ASSERT_TRUE(run.failure.empty()) << run.failure;
     const std::size_t n = run.non_affine.size();
-    drift_m[k] = run.non_affine.back() * scene.min_spacing();
+    drift_m[k] = run.non_affine.back() * scene.spacing();
     growth[k] = run.non_affine.back() / run.non_affine[(n - 1) / 4];
   }
   std::cout << "[ measured ] non-affine drift at 1/16 revolution: rings 4 " << drift_m[0]

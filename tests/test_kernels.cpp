@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "backends.hpp"
-#include "tsph/crack_visibility.hpp"
-#include "tsph/cubic_spline.hpp"
+#include "tsph/kernels/crack_visibility.hpp"
+#include "tsph/kernels/cubic_spline.hpp"
 #include "tsph/pair_weights.hpp"
 
 namespace {

@@ -330,7 +330,7 @@ TEST(ReferencePatch2D, UniformStressWithTractionEdgesStaysAtRest) {
   }
   const auto mesh = ref::lattice_mesh(nx, ny);
   const auto init = ref::initial_state(s, lattice_points(nx, ny, 1, 1, 0.2, 7), mesh);
-  const double dx = s.min_spacing(), dt = 0.5 * dx / s.material.wave_speed();
+  const double dx = s.spacing(), dt = 0.5 * dx / s.material.wave_speed();
   const double vscale = dt * 3.0 / (s.material.density * dx);  // velocity one unbalanced step gives
   for (int steps : {1, 5}) {
     const auto out = ref::run_reference(s, init, mesh, dt, steps);
@@ -372,7 +372,7 @@ TEST(ReferencePatch2D, LinearVelocityGivesExactStressRate) {
     }
   const auto mesh = ref::lattice_mesh(nx, ny);
   const auto init = ref::initial_state(s, x, mesh);
-  const double dt = 0.5 * s.min_spacing() / s.material.wave_speed();
+  const double dt = 0.5 * s.spacing() / s.material.wave_speed();
   const auto out = ref::run_reference(s, init, mesh, dt, 1);
   const auto rate = plane_strain_rate(s.material.youngs_modulus, s.material.poisson_ratio,
                                       A[0][0], A[1][1], A[0][1] + A[1][0]);
@@ -431,7 +431,7 @@ TEST(ReferencePatch2D, TractionEdgeConstrainedLawIsConsistent) {
   }
   const auto mesh = ref::lattice_mesh(nx, ny);
   const auto init = ref::initial_state(s, x, mesh);
-  const double dt = 0.5 * s.min_spacing() / s.material.wave_speed();
+  const double dt = 0.5 * s.spacing() / s.material.wave_speed();
   const int steps = 3;
   const auto out = ref::run_reference(s, init, mesh, dt, steps);
   const double norm = steps * dt * std::hypot(rate[0], rate[1]);
@@ -449,7 +449,7 @@ TEST(ReferenceJaumann, RigidRotationCarriesStress) {
   const int nx = 8, ny = 8;
   Scene s = plane_scene(nx, ny, 2.4);
   s.effects.jaumann = true;
-  const double dt = 0.5 * s.min_spacing() / s.material.wave_speed();
+  const double dt = 0.5 * s.spacing() / s.material.wave_speed();
   const int steps = 100;
   const double Om = M_PI / 4 / (steps * dt);  // rotate by +45°
   s.initial[int(Component::VelocityX)].kind = tsph::SpaceFunction::Kind::Linear;
@@ -494,7 +494,7 @@ TEST(ReferenceMoving2D, MovingJaumannRunConservesMass) {
   const auto mesh = ref::lattice_mesh(nx, ny);
   const auto x0 = lattice_points(nx, ny, 1, 1, 0.2, 9);
   const auto init = ref::initial_state(s, x0, mesh);
-  const double dt = 0.8 * s.min_spacing() / s.material.wave_speed();
+  const double dt = 0.8 * s.spacing() / s.material.wave_speed();
   const auto out = ref::run_reference(s, init, mesh, dt, 20);
 
   double m0 = 0, m1 = 0, rho_vol = 0, vol = 0, umax = 0, xerr = 0;
@@ -521,7 +521,7 @@ TEST(ReferenceMoving2D, MovingJaumannRunConservesMass) {
   EXPECT_EQ(m0, m1);                        // masses are fixed
   EXPECT_NEAR(rho_vol, m0, 1e-14 * m0);     // ρ = m/Ω
   EXPECT_NEAR(vol, cells, 1e-14 * cells);   // real volumes tile the current cells
-  EXPECT_GT(umax, 0.1 * s.min_spacing());   // the particles did move
+  EXPECT_GT(umax, 0.1 * s.spacing());   // the particles did move
   EXPECT_LT(xerr, 1e-14);                   // x = x0 + u
   EXPECT_NE(vol, 1.0);                      // the volume was recomputed
 }

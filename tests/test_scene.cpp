@@ -254,7 +254,7 @@ TEST(Scene, Full1D) {
   EXPECT_EQ(s.particles.jitter, 0.1);
   EXPECT_EQ(s.particles.seed, 7u);
   EXPECT_EQ(s.particles.grading, 0.3);
-  EXPECT_DOUBLE_EQ(s.min_spacing(), 0.05);
+  EXPECT_DOUBLE_EQ(s.spacing(), 0.05);
 
   EXPECT_EQ(s.kernel.support_ratio, 1.2);
   EXPECT_EQ(s.kernel.fi, FiChoice::Paper);
@@ -329,7 +329,7 @@ TEST(Scene, Full2D) {
   EXPECT_EQ(s.particles.origin, (std::array<double, 2>{0.0, -2.0}));
   EXPECT_EQ(s.particles.size, (std::array<double, 2>{10.0, 2.0}));
   EXPECT_EQ(s.particles.count, (std::array<int, 2>{101, 21}));
-  EXPECT_DOUBLE_EQ(s.min_spacing(), 0.1);
+  EXPECT_DOUBLE_EQ(s.spacing(), 0.1);
   EXPECT_EQ(s.kernel.support_ratio, 1.4);
   EXPECT_EQ(s.time.courant, 0);
   EXPECT_EQ(s.time.dt, 1e-6);
@@ -808,13 +808,13 @@ TEST(SceneOutwardEdge, ParsesWithItsFrameStresses) {
   EXPECT_TRUE(top.traction);
   EXPECT_TRUE(top.outward);
   EXPECT_TRUE(top.prescribed.empty());
-  EXPECT_EQ(top.stress_nn(0.0), -2.0);
-  EXPECT_EQ(top.stress_nt(0.0), 0.0);
-  EXPECT_EQ(top.stress_nt(2e-4), 0.5);
+  EXPECT_EQ(top.turning.stress_nn(0.0), -2.0);
+  EXPECT_EQ(top.turning.stress_nt(0.0), 0.0);
+  EXPECT_EQ(top.turning.stress_nt(2e-4), 0.5);
   const Scene free = parse_scene(replaced(PLATE_2D, TOP_AXIS, "traction_normal = \"outward\""), NAME);
   EXPECT_TRUE(free.boundaries[0].outward);
-  EXPECT_EQ(free.boundaries[0].stress_nn(1.0), 0.0);  // traction-free by default
-  EXPECT_EQ(free.boundaries[0].stress_nt(1.0), 0.0);
+  EXPECT_EQ(free.boundaries[0].turning.stress_nn(1.0), 0.0);  // traction-free by default
+  EXPECT_EQ(free.boundaries[0].turning.stress_nt(1.0), 0.0);
   EXPECT_FALSE(s.boundaries[1].outward);
 }
 
@@ -1006,7 +1006,7 @@ TEST(SceneFiles, ShockBarIsMethodSection9) {
   const Scene s = load_scene(std::string(TSPH_SOURCE_DIR) + "/cases/shock_bar.toml");
   EXPECT_DOUBLE_EQ(s.material.wave_speed(), 200);
   EXPECT_EQ(s.particles.count[0], 101);
-  EXPECT_DOUBLE_EQ(s.time.courant * s.min_spacing() / s.material.wave_speed(), 5e-5);
+  EXPECT_DOUBLE_EQ(s.time.courant * s.spacing() / s.material.wave_speed(), 5e-5);
   EXPECT_EQ(s.kernel.support_ratio, 1.2);
   ASSERT_EQ(s.boundaries.size(), 2u);
   const TimeFunction& pulse = s.boundaries[0].prescribed.at(0).second;

@@ -139,9 +139,9 @@ Scene disk_scene() {
   rim.where.kind = tsph::Selector::Kind::Circle;
   rim.where.a = {0, 0, 1, 0};
   rim.traction = rim.outward = true;
-  rim.stress_nn.kind = TimeFunction::Kind::Table;
-  rim.stress_nn.table = {{0.0, 0.0}, {30 * s.time.dt, -4.0}};
-  rim.stress_nt = constant(0.5);
+  rim.turning.stress_nn.kind = TimeFunction::Kind::Table;
+  rim.turning.stress_nn.table = {{0.0, 0.0}, {30 * s.time.dt, -4.0}};
+  rim.turning.stress_nt = constant(0.5);
   s.boundaries = {rim};
   return s;
 }
@@ -319,7 +319,7 @@ TEST(PositionRelaxation, ChangesTheRunFarAboveTheComparisonsTolerance) {
 
 /// The jittered plate clamped on its left side, its other three sides traction_normal = "outward"
 /// edges with a ramped σ_nn: at the clamp's two corners the edge's normal is its own, from its
-/// neighbour on the edge (initial_state.cpp), at the far corners the bisector. The reference finds
+/// neighbour on the edge (initial_state/combinations.cpp), at the far corners the bisector. The reference finds
 /// the corners on its own; with the engine's rule removed both comparisons fail (checked: at the
 /// particle next to a clamped corner).
 Scene clamped_plate_outward() {
@@ -335,7 +335,7 @@ Scene clamped_plate_outward() {
                                std::tuple{"right", tsph::Selector::Kind::LineX, 0.8}}) {
     auto g = group(name, kind, c);
     g.traction = g.outward = true;
-    g.stress_nn = ramp;
+    g.turning.stress_nn = ramp;
     s.boundaries.push_back(g);
   }
   const auto init = tsph::build_initial_state(s);
@@ -382,7 +382,8 @@ TEST(TipFaces, PlansTheCellsBehindTheTip) {
   for (auto order : {tsph::ParticleOrder::Layout, tsph::ParticleOrder::Morton}) {
     scene.particles.order = order;
     const auto init = tsph::build_initial_state(scene);
-    tsph::Solver<2, double, E<false, false>, Kokkos::Serial> solver(scene, init, scene.time.dt);
+    using State = tsph::SolverState<2, double, E<false, false>, Kokkos::Serial>;
+    const auto st = tsph::make_state<State>(scene, init, scene.time.dt);
     int tip = -1;
     for (std::size_t i = 0; i < init.size(); ++i)
       if (std::abs(init.x[i] - 0.5) < 1e-9 && std::abs(init.y[i]) < 1e-9) tip = int(i);
@@ -394,14 +395,16 @@ TEST(TipFaces, PlansTheCellsBehindTheTip) {
       if ((v[0] == tip || v[1] == tip || v[2] == tip) && cx < 0.5) expected.push_back(int(c));
     }
     EXPECT_FALSE(expected.empty());
-    EXPECT_EQ(solver.tip_face_cells(), expected);
+    EXPECT_EQ(st.tip_faces.face_cells, expected);
   }
   Scene plain = crack_tip_faces();
   plain.tip_faces = {};
   const auto init = tsph::build_initial_state(plain);
   tsph::Solver<2, double, E<false, false>, Kokkos::Serial> a(plain, init, plain.time.dt);
   tsph::Solver<2, double, E<false, false>, Kokkos::Serial> b(crack_tip_faces(), init, plain.time.dt);
-  EXPECT_TRUE(a.tip_face_cells().empty());
+  EXPECT_TRUE((tsph::make_state<tsph::SolverState<2, double, E<false, false>, Kokkos::Serial>>(
+                   plain, init, plain.time.dt)
+                   .tip_faces.face_cells.empty()));
   for (int n = 0; n < 30; ++n) {
     a.step();
     b.step();
@@ -437,7 +440,8 @@ TEST(TipFaces, ATipWithoutAParticleIsRefused) {
 template <int Dim, class Effects, class Exec>
 std::vector<std::vector<double>> run_with(const Scene& scene, const tsph::InitialState& init,
                                           tsph::LoopStrategy strategy, int steps) {
-  tsph::Solver<Dim, double, Effects, Exec> solver(scene, init, scene.time.dt, Exec(), strategy);
+  using S = tsph::Solver<Dim, double, Effects, Exec>;
+  S solver(tsph::make_state<typename S::State>(scene, init, scene.time.dt, Exec(), strategy));
   for (int n = 0; n < steps; ++n) solver.step();
   (void)solver.max_rotation();  // the diagnostic walks the pairs too: must run for every strategy
   return engine_fields(solver);
@@ -498,8 +502,8 @@ TEST(LoopStrategies, UnsupportedCombinationsAreRefused) {
   const Scene scene = plate_scene(tsph::FiChoice::LinearExact);
   const auto init = tsph::build_initial_state(scene);
   using S = tsph::Solver<2, double, E<false, false>, Kokkos::Serial>;
-  EXPECT_THROW(S(scene, init, scene.time.dt, Kokkos::Serial(),
-                 {tsph::PairStrategy::CellWalk, tsph::LoopPolicy::Team}),
+  EXPECT_THROW(tsph::make_state<S::State>(scene, init, scene.time.dt, Kokkos::Serial(),
+                                          {tsph::PairStrategy::CellWalk, tsph::LoopPolicy::Team}),
                std::invalid_argument);
   Scene cracked = scene;
   tsph::Crack c;
@@ -508,8 +512,8 @@ TEST(LoopStrategies, UnsupportedCombinationsAreRefused) {
   cracked.cracks = {c};
   const auto cinit = tsph::build_initial_state(cracked);
   EXPECT_NO_THROW(S(cracked, cinit, scene.time.dt));
-  EXPECT_THROW(S(cracked, cinit, scene.time.dt, Kokkos::Serial(),
-                 {tsph::PairStrategy::Recomputed, tsph::LoopPolicy::Range}),
+  EXPECT_THROW(tsph::make_state<S::State>(cracked, cinit, scene.time.dt, Kokkos::Serial(),
+                                          {tsph::PairStrategy::Recomputed, tsph::LoopPolicy::Range}),
                std::invalid_argument);
 }
 
@@ -527,7 +531,7 @@ void compare_orders(const Scene& base) {
   for (auto order : {tsph::ParticleOrder::Cells, tsph::ParticleOrder::Morton,
                      tsph::ParticleOrder::Shuffled}) {
     auto moved = init;
-    const auto new_of = tsph::reorder_particles(moved, order, 2.4 * scene.min_spacing(), 5);
+    const auto new_of = tsph::reorder_particles(moved, order, 2.4 * scene.spacing(), 5);
     std::size_t displaced = 0;
     for (std::size_t i = 0; i < new_of.size(); ++i) displaced += new_of[i] != int(i);
     // A line's layout is already in cell and Z order; a shuffle, and every order of a plate, moves.

@@ -115,7 +115,7 @@ LongRun vibrating_bar(double kappa, double courant, int periods) {
       {"kernel.support_ratio=" + std::to_string(kappa), "time.courant=" + std::to_string(courant),
        "time.end_s=" + std::to_string(periods * std::sqrt(2.0))});
   const auto init = tsph::build_initial_state(scene);
-  const double dt = tsph::scene_dt(scene, init.min_spacing);
+  const double dt = tsph::scene_dt(scene, init);
   tsph::Solver<1, double, tsph::EffectSet<tsph::effect::none>, Exec> solver(scene, init, dt);
   const long steps = std::lround(scene.time.end / dt);
   const long per_period = std::lround(std::sqrt(2.0) / dt);
@@ -332,11 +332,11 @@ TEST(StrongShock, MovingParticlesNoCrossingNoNaN) {
     const auto scene = tsph::load_scene(scene_path("shock_bar_strong"),
                                         {std::string("time.advection=\"") + advection + "\""});
     const auto init = tsph::build_initial_state(scene);
-    const double dt = tsph::scene_dt(scene, init.min_spacing);
+    const double dt = tsph::scene_dt(scene, init);
     tsph::Solver<1, double, tsph::EffectSet<tsph::effect::moving_particles>, Exec> solver(scene,
                                                                                           init, dt);
     const long steps = std::lround(scene.time.end / dt);
-    const double dx = scene.min_spacing();
+    const double dx = scene.spacing();
     double min_gap = 1e300, max_gap = 0, e_in = 0, max_after = 0;
     bool finite = true;
     for (long k = 1; k <= steps; ++k) {
@@ -395,7 +395,7 @@ TEST(CrackTip, HalfModelTenCrackTimes) {
   // mean: it is large, but it does not run away).
   const auto scene = tsph::load_scene(scene_path("crack_half_10tc"));
   const auto init = tsph::build_initial_state(scene);
-  const double dt = tsph::scene_dt(scene, init.min_spacing);
+  const double dt = tsph::scene_dt(scene, init);
   tsph::Solver<2, double, tsph::EffectSet<tsph::effect::none>, Exec> solver(scene, init, dt);
   tsph::SifSampler sif(scene, init);
   Kokkos::View<int*, Exec::memory_space> idx("sif", sif.particles().size());
@@ -526,7 +526,7 @@ TEST(OpenEdges, StripWithOpenEdgesIsStoppedByTheStrainGuard) {
   // Failure shown, and caught: the strip with open top and bottom, allowed. The unstable mode
   // grows at the edges next to the driven one, so the boundaries' unsigned work grows with it and
   // the runaway-energy bound (10 × (E(0) + ∫|P| dt)) has not tripped when the strain guard
-  // (run_impl.hpp, 100 %) stops it (the message says "runaway strain", not "runaway energy").
+  // (engine/src/run/strain_guard.hpp, 100 %) stops it (the message says "runaway strain", not "runaway energy").
   for (const char* kappa : {"2.4", "1.4"}) {
     tsph::Scene s = open_strip({std::string("kernel.support_ratio=") + kappa});
     s.allow_open_edges = true;

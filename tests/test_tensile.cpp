@@ -68,7 +68,7 @@ Summary run_case(const std::string& name, int sign, Scheme scheme, const std::st
   const Scene scene = load_scene(file, ov);
   InitialState init = build_initial_state(scene);
   perturb_velocity(init, 0.01 * s0 / (scene.material.density * scene.material.wave_speed()), 11);
-  const double dt = scene_dt(scene, init.min_spacing);
+  const double dt = scene_dt(scene, init);
   const long steps = long(std::lround(scene.time.end / dt));
   std::array<double, voigt_size(Dim)> sigma0{};
   sigma0[0] = sign * s0;

@@ -141,7 +141,7 @@ struct CrackRun {
 CrackRun run_crack(const std::vector<std::string>& overrides) {
   const auto scene = tsph::load_scene(scene_path("crack_half_10tc"), overrides);
   const auto init = tsph::build_initial_state(scene);
-  const double dt = tsph::scene_dt(scene, init.min_spacing);
+  const double dt = tsph::scene_dt(scene, init);
   tsph::Solver<2, double, Effects, Exec> solver(scene, init, dt);
   tsph::SifSampler sif(scene, init);
   Kokkos::View<int*, Exec::memory_space> idx("sif", sif.particles().size());
@@ -462,7 +462,7 @@ void expect_same_bits_on_every_backend(const std::vector<std::string>& sets) {
   // Gather, not scatter: Serial and OpenMP (any thread count) agree bit for bit.
   const auto scene = tsph::load_scene(scene_path("crack_half_10tc"), sets);
   const auto init = tsph::build_initial_state(scene);
-  const double dt = tsph::scene_dt(scene, init.min_spacing);
+  const double dt = tsph::scene_dt(scene, init);
   auto fields = [](const auto& solver) {
     auto h = solver.real().to_host();
     std::vector<double> out;
@@ -520,7 +520,7 @@ TEST(TipMode, HighOrderFilterNeedsFixedParticles) {
   const auto scene = tsph::load_scene(scene_path("crack_half_10tc"), high_order());
   EXPECT_EQ(scene.tip_filter.order, 16);
   const auto init = tsph::build_initial_state(scene);
-  const double dt = tsph::scene_dt(scene, init.min_spacing);
+  const double dt = tsph::scene_dt(scene, init);
   try {
     tsph::Solver<2, double, tsph::EffectSet<tsph::effect::moving_particles>, Exec> moving(scene,
                                                                                           init, dt);

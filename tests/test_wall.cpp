@@ -69,7 +69,7 @@ std::array<double, 2> rim_normal(const tsph::InitialState& init, std::size_t i) 
 TEST(Wall, MovingWallKeepsUniformDilatation) {
   const auto scene = disk("1e-3");  // v_n = ε̇ a, a = 1 m
   const auto init = tsph::build_initial_state(scene);
-  const double dt = tsph::scene_dt(scene, init.min_spacing);
+  const double dt = tsph::scene_dt(scene, init);
   WallSolver<Kokkos::DefaultExecutionSpace> solver(scene, init, dt);
   double worst_s = 0, worst_v = 0;
   int rim = 0;
@@ -98,7 +98,7 @@ TEST(Wall, MovingWallKeepsUniformDilatation) {
 TEST(Wall, WallAtRestHoldsTheNormalVelocity) {
   const auto scene = disk("0.0");
   const auto init = tsph::build_initial_state(scene);
-  const double dt = tsph::scene_dt(scene, init.min_spacing);
+  const double dt = tsph::scene_dt(scene, init);
   WallSolver<Kokkos::DefaultExecutionSpace> solver(scene, init, dt);
   double worst_n = 0, largest_t = 0;
   for (int n = 1; n <= 40; ++n) {
@@ -132,7 +132,7 @@ TEST(Wall, ParallelGivesSerialsBits) {
   using Par = Kokkos::DefaultExecutionSpace;
   const auto scene = disk("{ sine = 1e-3, frequency_hz = 50.0 }");
   const auto init = tsph::build_initial_state(scene);
-  const double dt = tsph::scene_dt(scene, init.min_spacing);
+  const double dt = tsph::scene_dt(scene, init);
   WallSolver<Kokkos::Serial> serial(scene, init, dt);
   WallSolver<Par> par(scene, init, dt);
   for (int n = 0; n < 30; ++n) {

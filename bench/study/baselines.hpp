@@ -4,7 +4,7 @@
 //
 // - ClassicSph: single-set SPH, the symmetric momentum equation
 //     dv_I/dt = Σ_J m_J (σ_I/ρ_I² + σ_J/ρ_J²)·∇_I W_IJ
-//   with the uncorrected cubic spline (kernels/tsph/cubic_spline.hpp, R = κΔx as in the engine),
+//   with the uncorrected cubic spline (kernels/tsph/kernels/cubic_spline.hpp, R = κΔx as in the engine),
 //   L_I = Σ_J (m_J/ρ_J)(v_J − v_I) ⊗ ∇_I W_IJ, dσ/dt = De:d − S (Jaumann if the scene asks),
 //   dρ/dt = −ρ tr L. Tensile-unstable (Swegle et al. 1995) when σ W'' > 0 at the neighbour
 //   distance: with κ = 2.4 (h = 1.2Δx) W'' > 0 at r = Δx, so in tension. Time integration:
@@ -16,7 +16,7 @@
 // - CollocatedTsph: the Taylor two-step update of docs/method.md §4 with the virtual set equal to
 // the
 //   real set: step 1 real → real at t^{n+½}, step 2 (half-step fields) → real at t^{n+1}, both
-//   with the corrected gradient (kernels/tsph/corrected_operators.hpp) and f_I = the particle's
+//   with the corrected gradient (kernels/tsph/kernels/corrected_operators.hpp) and f_I = the particle's
 //   own value (exactly linear-exact: the target is a source). Volumes follow dΩ/dt = Ω tr d
 //   (there are no cells), masses fixed, ρ = m/Ω; positions as the engine (docs/method.md §6).
 //
@@ -36,15 +36,15 @@
 #include <vector>
 
 #include "tsph/cell_list.hpp"
-#include "tsph/corrected_operators.hpp"
-#include "tsph/cubic_spline.hpp"
-#include "tsph/elasticity.hpp"
+#include "tsph/kernels/corrected_operators.hpp"
+#include "tsph/kernels/cubic_spline.hpp"
+#include "tsph/kernels/elasticity.hpp"
 #include "tsph/initial_state.hpp"
 #include "tsph/pair_weights.hpp"
 #include "tsph/scene.hpp"
 #include "tsph/solver.hpp"
-#include "tsph/taylor_step.hpp"
-#include "tsph/voigt.hpp"
+#include "tsph/kernels/taylor_step.hpp"
+#include "tsph/kernels/voigt.hpp"
 
 namespace tsph::baseline {
 
@@ -185,7 +185,7 @@ class ClassicSph {
   ClassicSph(const Scene& scene, const InitialState& init, double dt, ExecSpace exec = ExecSpace())
       : exec_(exec), dt_(dt), f_(init, "tsph::classic"), bc_(init) {
     law_ = elasticity_of<Dim, Scalar>(scene.material);
-    radius_ = Scalar(scene.kernel.support_ratio * scene.min_spacing());
+    radius_ = Scalar(scene.support_radius());
     for (int d = 0; d < Dim; ++d) acc_[d] = View("tsph::classic::a", init.size());
     bc_.at(exec_, 0.0);
     bc_.impose(exec_, f_.v, f_.s, true, true);
@@ -339,7 +339,7 @@ class CollocatedTsph {
                  ExecSpace exec = ExecSpace())
       : exec_(exec), dt_(dt), f_(init, "tsph::collocated"), bc_(init) {
     law_ = elasticity_of<Dim, Scalar>(scene.material);
-    radius_ = Scalar(scene.kernel.support_ratio * scene.min_spacing());
+    radius_ = Scalar(scene.support_radius());
     for (int d = 0; d < Dim; ++d) hv_[d] = View("tsph::collocated::v_half", init.size());
     for (int c = 0; c < NS; ++c) hs_[c] = View("tsph::collocated::s_half", init.size());
     bc_.at(exec_, 0.0);
@@ -574,7 +574,7 @@ TensileRun run_tensile_typed(const Scene& scene, const InitialState& init, Schem
                              long steps, int every,
                              const std::array<double, voigt_size(Dim)>& sigma0) {
   TensileRun run;
-  const double dx = scene.min_spacing();
+  const double dx = scene.spacing();
   auto drive = [&](auto& solver, auto state) {
     try {
       for (long n = 0; n <= steps; ++n) {
@@ -879,7 +879,7 @@ inline std::vector<int> disk_edge(const Scene& scene, const InitialState& init) 
   const double cx = scene.particles.origin[0] + R, cy = scene.particles.origin[1] + R;
   std::vector<int> edge;
   for (std::size_t i = 0; i < init.size(); ++i)
-    if (std::hypot(init.x[i] - cx, init.y[i] - cy) > R - 0.5 * scene.min_spacing())
+    if (std::hypot(init.x[i] - cx, init.y[i] - cy) > R - 0.5 * scene.spacing())
       edge.push_back(int(i));
   return edge;
 }
@@ -898,7 +898,7 @@ inline void add_zero_stress_edge(Scene& scene, const InitialState& init,
     g.name = "edge." + std::to_string(i);
     g.where.kind = Selector::Kind::Segment;
     g.where.a = {init.x[i], init.y[i], init.x[i], init.y[i]};
-    g.where.tol = 0.1 * scene.min_spacing();
+    g.where.tol = 0.1 * scene.spacing();
     g.prescribed = {
         {Component::StressXX, zero}, {Component::StressYY, zero}, {Component::StressXY, zero}};
     scene.boundaries.push_back(g);

@@ -42,13 +42,13 @@ struct StepMatrix {
   double operator()(std::size_t i, std::size_t j) const { return a[i * size + j]; }
 };
 
-/// The scene with every prescribed boundary value (velocities, stresses, σ_nn and σ_nt of the
+/// The scene with every prescribed boundary value (velocities, stresses, σ_nn, σ_nt and v·n of the
 /// outward edges) set to zero: the step map's homogeneous part. The groups and what they
 /// prescribe are kept.
 inline Scene with_zero_prescriptions(Scene scene) {
   for (auto& b : scene.boundaries) {
     for (auto& prescribed : b.prescribed) prescribed.second = TimeFunction{};
-    b.stress_nn = b.stress_nt = TimeFunction{};
+    b.turning.stress_nn = b.turning.stress_nt = b.turning.velocity_n = TimeFunction{};
   }
   return scene;
 }
@@ -63,7 +63,7 @@ StepMatrix step_matrix(const Scene& given, double dt = 0) {
         "and the Jaumann rate (set effects = [])");
   const Scene scene = with_zero_prescriptions(given);
   const InitialState init = build_initial_state(scene);
-  if (!(dt > 0)) dt = scene_dt(scene, init.min_spacing);
+  if (!(dt > 0)) dt = scene_dt(scene, init);
   Solver<Dim, double, EffectSet<tsph::effect::none>, ExecSpace> solver(scene, init, dt);
   const auto& real = solver.real();
   constexpr int NS = voigt_size(Dim);

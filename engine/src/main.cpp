@@ -55,51 +55,85 @@ int out_of_memory(const std::string& what, const tsph::Scene* scene, const std::
   return 1;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"tsph: Updated-Lagrangian Taylor-SPH for solid elastodynamics"};
-  app.require_subcommand(1);
+/// The command line, as parsed.
+struct Arguments {
   int threads = -1;
-  app.add_option("--threads", threads, "host threads (default: OMP_NUM_THREADS or all cores)")
-      ->check(CLI::Range(1, 4096));
-  auto* info = app.add_subcommand("info", "print versions, backends and the thread count");
-  auto* run = app.add_subcommand("run", "run a scene file");
   std::string scene_path, out_dir = "out", resume_dir;
   std::vector<std::string> overrides;
   long checkpoint_every = 0;
   bool overwrite = false;
-  auto* scene_opt = run->add_option("scene", scene_path, "scene file (TOML)");
+  CLI::App *info = nullptr, *run = nullptr, *check = nullptr;  // the sub-command given
+};
+
+/// The sub-commands and their options, bound to `a`.
+void add_commands(CLI::App& app, Arguments& a) {
+  app.require_subcommand(1);
+  app.add_option("--threads", a.threads, "host threads (default: OMP_NUM_THREADS or all cores)")
+      ->check(CLI::Range(1, 4096));
+  a.info = app.add_subcommand("info", "print versions, backends and the thread count");
+  auto* run = a.run = app.add_subcommand("run", "run a scene file");
+  auto* scene_opt = run->add_option("scene", a.scene_path, "scene file (TOML)");
   auto* out_opt =
-      run->add_option("--out", out_dir, "output directory (created; refused if it holds files)")
+      run->add_option("--out", a.out_dir, "output directory (created; refused if it holds files)")
           ->capture_default_str();
-  run->add_option("--set", overrides, "override a scene key: --set time.courant=0.5");
-  run->add_option("--checkpoint-every", checkpoint_every,
+  run->add_option("--set", a.overrides, "override a scene key: --set time.courant=0.5");
+  run->add_option("--checkpoint-every", a.checkpoint_every,
                   "write a checkpoint every N steps into the output directory")
       ->check(CLI::Range(0L, 1000000000L));
   auto* overwrite_opt =
-      run->add_flag("--overwrite", overwrite, "clear an output directory that holds files");
-  auto* resume_opt = run->add_option("--resume", resume_dir,
+      run->add_flag("--overwrite", a.overwrite, "clear an output directory that holds files");
+  auto* resume_opt = run->add_option("--resume", a.resume_dir,
                                      "continue the run in DIR from its last complete checkpoint "
                                      "(--set time.end_s=T extends or shortens it)");
   scene_opt->excludes(resume_opt);
   overwrite_opt->excludes(resume_opt);
   out_opt->excludes(resume_opt);
-  run->callback([&]() {
-    if (scene_path.empty() && resume_dir.empty())
+  run->callback([&a]() {
+    if (a.scene_path.empty() && a.resume_dir.empty())
       throw CLI::RequiredError("a scene file or --resume DIR");
   });
-  auto* check = app.add_subcommand(
+  a.check = app.add_subcommand(
       "check", "validate a scene as a run does up to its first step; write nothing");
-  check->add_option("scene", scene_path, "scene file (TOML)")->required();
-  check->add_option("--set", overrides, "override a scene key");
+  a.check->add_option("scene", a.scene_path, "scene file (TOML)")->required();
+  a.check->add_option("--set", a.overrides, "override a scene key");
+}
+
+/// What a finished run says on the terminal; the exit status.
+int report(const tsph::RunSummary& s, const std::string& dir) {
+  for (const auto& w : s.warnings) std::cerr << "tsph: warning: " << w << "\n";
+  if (s.status == "interrupted") {
+    std::cerr << "tsph: " << (interrupted == SIGINT ? "SIGINT" : "SIGTERM") << ": " << s.message
+              << "; continue with: tsph run --resume " << dir << "\n";
+    return 128 + int(interrupted);
+  }
+  if (s.status != "ok") {
+    std::cerr << "tsph: run failed: " << s.message << "\n"
+              << "tsph: outputs up to the last good step are in " << dir << "\n";
+    return 3;
+  }
+  std::cerr << "tsph: " << s.steps << " steps, " << s.real_particles << " real / "
+            << s.virtual_particles << " virtual particles, " << s.wall_s << " s ("
+            << s.particle_steps_per_s << " particle-steps/s) -> " << dir << "\n";
+  for (const auto& [k, v] : s.errors)
+    std::cerr << "tsph: relative L2 error " << k << " = " << v << " %\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"tsph: Updated-Lagrangian Taylor-SPH for solid elastodynamics"};
+  Arguments a;
+  add_commands(app, a);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // --help and --version exit 0; a bad command line is refused input, as a bad scene is.
     return app.exit(e) == 0 ? 0 : 2;
   }
-
+  const std::string &scene_path = a.scene_path, &resume_dir = a.resume_dir;
+  const auto& overrides = a.overrides;
+  auto *info = a.info, *run = a.run, *check = a.check;
   // The scene is read once, and the bytes parsed are the bytes a checkpoint stores.
   tsph::Scene scene;
   std::string scene_text;
@@ -122,7 +156,7 @@ int main(int argc, char** argv) {
   }
 
   Kokkos::InitArguments kargs;
-  kargs.num_threads = threads;
+  kargs.num_threads = a.threads;
   Kokkos::ScopeGuard kokkos(kargs);
   if (*info) {
     std::cout << tsph::build_info();
@@ -131,8 +165,8 @@ int main(int argc, char** argv) {
   std::unique_ptr<tsph::RunFolder> folder;
   try {
     tsph::RunOptions options;
-    options.out_dir = resuming ? resume_dir : out_dir;
-    options.checkpoint_every = checkpoint_every;
+    options.out_dir = resuming ? resume_dir : a.out_dir;
+    options.checkpoint_every = a.checkpoint_every;
     options.scene_text = scene_text;
     options.overrides = overrides;
     if (*check) {
@@ -143,7 +177,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     const auto mode = resuming    ? tsph::RunFolder::Mode::Resume
-                      : overwrite ? tsph::RunFolder::Mode::Overwrite
+                      : a.overwrite ? tsph::RunFolder::Mode::Overwrite
                                   : tsph::RunFolder::Mode::Fresh;
     options.before_writing = [&]() {
       folder = std::make_unique<tsph::RunFolder>(options.out_dir, mode);
@@ -152,22 +186,7 @@ int main(int argc, char** argv) {
     install_signal_handlers();
     const tsph::RunSummary s =
         resuming ? tsph::resume_run(resume_dir, options) : tsph::run_scene(scene, options);
-    const std::string& dir = options.out_dir;
-    for (const auto& w : s.warnings) std::cerr << "tsph: warning: " << w << "\n";
-    if (s.status == "interrupted") {
-      std::cerr << "tsph: " << (interrupted == SIGINT ? "SIGINT" : "SIGTERM") << ": " << s.message
-                << "; continue with: tsph run --resume " << dir << "\n";
-      return 128 + int(interrupted);
-    }
-    if (s.status != "ok") {
-      std::cerr << "tsph: run failed: " << s.message << "\n"
-                << "tsph: outputs up to the last good step are in " << dir << "\n";
-      return 3;
-    }
-    std::cerr << "tsph: " << s.steps << " steps, " << s.real_particles << " real / "
-              << s.virtual_particles << " virtual particles, " << s.wall_s << " s ("
-              << s.particle_steps_per_s << " particle-steps/s) -> " << dir << "\n";
-    for (const auto& [k, v] : s.errors) std::cerr << "tsph: relative L2 error " << k << " = " << v << " %\n";
+    return report(s, options.out_dir);
   } catch (const tsph::SceneError& e) {
     return refuse(e);
   } catch (const tsph::CheckpointError& e) {

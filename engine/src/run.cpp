@@ -37,9 +37,9 @@ RunSummary run_dim(const Scene& scene, const RunOptions& options,
 }
 }  // namespace detail
 
-double scene_dt(const Scene& scene, double min_spacing) {
+double scene_dt(const Scene& scene, const InitialState& init) {
   if (scene.time.dt > 0) return scene.time.dt;
-  return scene.time.courant * min_spacing / scene.material.wave_speed();
+  return scene.time.courant * init.shortest_spacing / scene.material.wave_speed();
 }
 
 RunSummary run_scene(const Scene& scene, const RunOptions& options) {

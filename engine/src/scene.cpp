@@ -105,7 +105,7 @@ const char* component_key(Component c) {
   return "?";
 }
 
-double Scene::min_spacing() const {
+double Scene::spacing() const {
   double s = particles.spacing(0);
   if (dim() == 2) s = std::min(s, particles.spacing(1));
   return s;

@@ -8,7 +8,7 @@ namespace tsph {
 
 SifSampler::SifSampler(const Scene& scene, const InitialState& init) {
   const SifOptions& o = scene.sif;
-  const double tol = o.tol >= 0 ? o.tol : 0.25 * scene.min_spacing();
+  const double tol = o.tol >= 0 ? o.tol : 0.25 * scene.spacing();
   const double ax = o.ahead[0], ay = o.ahead[1];
   normal_axis_ = ax != 0 ? 1 : 0;                         // the axis across the crack line
   normal_stress_ = normal_axis_ == 1 ? 1 /*YY*/ : 0 /*XX*/;
@@ -17,10 +17,33 @@ SifSampler::SifSampler(const Scene& scene, const InitialState& init) {
   o_sigma0_ = o.sigma0;
   t_c_ = o.height / scene.material.wave_speed();
 
+  // (r along `ahead`, particle) on the ligament; the particles behind the tip on the crack line
+  // by distance.
+  const Tip tip = plan_stress_fit(scene, init);
+  plan_alternating(scene, init, tip);
+  plan_j_domain(scene, init);
+  if (fit_.size() < 2)
+    throw SceneError(scene.file, scene.line_of("sif.window_m"), "sif.window_m",
+                     "holds " + std::to_string(fit_.size()) +
+                         " ligament particles; the stress fit needs at least 2");
+}
+
+std::size_t SifSampler::add_particle(int i) {
+  particles_.push_back(i);
+  return particles_.size() - 1;
+}
+
+// The stress fit's ligament particles (those in the window, and the first four ahead), and the
+// first four face positions behind the tip.
+SifSampler::Tip SifSampler::plan_stress_fit(const Scene& scene, const InitialState& init) {
+  const SifOptions& o = scene.sif;
+  Tip tip;
+  tip.tol = o.tol >= 0 ? o.tol : 0.25 * scene.spacing();
+  const double tol = tip.tol, ax = o.ahead[0], ay = o.ahead[1];
+  auto& behind = tip.behind;
   std::vector<std::pair<double, int>> ligament;         // (r, particle)
-  std::map<long, std::vector<int>> behind;              // distance key -> particles
   double side_sum = 0;
-  const double ux = -ay, uy = ax;                       // normal n: ahead turned +90°
+  const double ux = -ay, uy = ax;  // normal n: ahead turned +90°
   for (std::size_t i = 0; i < init.size(); ++i) {
     const double px = init.x[i] - o.tip[0], py = init.y[i] - o.tip[1];
     const double along = px * ax + py * ay, across = px * ux + py * uy;
@@ -33,18 +56,14 @@ SifSampler::SifSampler(const Scene& scene, const InitialState& init) {
   }
   body_side_ = side_sum >= 0 ? 1 : -1;
   std::sort(ligament.begin(), ligament.end());
-  auto add = [&](int i) {
-    particles_.push_back(i);
-    return particles_.size() - 1;
-  };
   // The window is [r0, r1), to within 1e-6 Δx at both ends: a particle on an end is in (r0) or
   // out (r1) whatever the rounding of its position (a crack along y selects as one along x).
-  const double eps = 1e-6 * scene.min_spacing();
+  const double eps = 1e-6 * scene.spacing();
   for (const auto& [r, i] : ligament) {
     const bool in_window = r >= o.window[0] - eps && r < o.window[1] - eps;
     const bool near_tip = ahead_.size() < 4;
     if (!in_window && !near_tip) continue;
-    const std::size_t k = add(i);
+    const std::size_t k = add_particle(i);
     if (in_window) fit_.emplace_back(k, r);
     if (near_tip) ahead_.push_back(k);
   }
@@ -54,47 +73,57 @@ SifSampler::SifSampler(const Scene& scene, const InitialState& init) {
     for (int i : ps) {
       const int face = init.face.empty() ? 0 : init.face[i];
       if (face < 0)
-        f.lower = int(add(i));
+        f.lower = int(add_particle(i));
       else
-        f.upper = int(add(i));
+        f.upper = int(add_particle(i));
     }
     if (f.upper >= 0) faces_.push_back(f);
   }
-  // The alternating-mode fits (see the header): particles within 4Δx, faces up to 6 behind.
-  {
-    const double dx = scene.min_spacing();
-    dx_ = dx;
-    std::map<int, std::size_t> at;
-    for (std::size_t k = 0; k < particles_.size(); ++k) at.emplace(particles_[k], k);
-    auto slot_of = [&](int i) {
-      auto it = at.find(i);
-      if (it == at.end()) it = at.emplace(i, add(i)).first;
-      return it->second;
-    };
-    for (std::size_t i = 0; i < init.size(); ++i) {
-      const double px = init.x[i] - o.tip[0], py = init.y[i] - o.tip[1];
-      const double along = px * ax + py * ay, across = px * ux + py * uy;
-      const double r = std::hypot(px, py);
-      if (r <= tol || r > 4 * dx + tol) continue;
-      if (std::abs(across) <= tol && along < 0) continue;  // a face: σ_nn prescribed
-      AltPoint p;
-      p.k = slot_of(int(i));
-      p.rho = r / dx;
-      p.theta = std::atan2(body_side_ * across, along);
-      p.parity = std::lround(along / dx) % 2 ? -1.0 : 1.0;
-      alt_stress_.push_back(p);
-    }
-    for (const auto& [key, ps] : behind) {
-      if (alt_faces_.size() == 6) break;
-      Face f;
-      for (int i : ps) {
-        const int face = init.face.empty() ? 0 : init.face[i];
-        (face < 0 ? f.lower : f.upper) = int(slot_of(i));
-      }
-      if (f.upper >= 0) alt_faces_.push_back(f);
-    }
+  return tip;
+}
+
+// The alternating-mode fits (see the header): particles within 4Δx, faces up to 6 behind.
+void SifSampler::plan_alternating(const Scene& scene, const InitialState& init, const Tip& tip) {
+  const SifOptions& o = scene.sif;
+  const double tol = tip.tol, ax = o.ahead[0], ay = o.ahead[1], ux = -ay, uy = ax;
+  const auto& behind = tip.behind;
+  const double dx = scene.spacing();
+  dx_ = dx;
+  std::map<int, std::size_t> at;
+  for (std::size_t k = 0; k < particles_.size(); ++k) at.emplace(particles_[k], k);
+  auto slot_of = [&](int i) {
+    auto it = at.find(i);
+    if (it == at.end()) it = at.emplace(i, add_particle(i)).first;
+    return it->second;
+  };
+  for (std::size_t i = 0; i < init.size(); ++i) {
+    const double px = init.x[i] - o.tip[0], py = init.y[i] - o.tip[1];
+    const double along = px * ax + py * ay, across = px * ux + py * uy;
+    const double r = std::hypot(px, py);
+    if (r <= tol || r > 4 * dx + tol) continue;
+    if (std::abs(across) <= tol && along < 0) continue;  // a face: σ_nn prescribed
+    AltPoint p;
+    p.k = slot_of(int(i));
+    p.rho = r / dx;
+    p.theta = std::atan2(body_side_ * across, along);
+    p.parity = std::lround(along / dx) % 2 ? -1.0 : 1.0;
+    alt_stress_.push_back(p);
   }
-  // The J-integral domain: every cell with a vertex where q > 0.
+  for (const auto& [key, ps] : behind) {
+    if (alt_faces_.size() == 6) break;
+    Face f;
+    for (int i : ps) {
+      const int face = init.face.empty() ? 0 : init.face[i];
+      (face < 0 ? f.lower : f.upper) = int(slot_of(i));
+    }
+    if (f.upper >= 0) alt_faces_.push_back(f);
+  }
+}
+
+// The J-integral domain: every cell with a vertex where q > 0.
+void SifSampler::plan_j_domain(const Scene& scene, const InitialState& init) {
+  const SifOptions& o = scene.sif;
+  const double ax = o.ahead[0], ay = o.ahead[1];
   ahead_x_ = ax;
   ahead_y_ = ay;
   density_ = scene.material.density;
@@ -127,15 +156,11 @@ SifSampler::SifSampler(const Scene& scene, const InitialState& init) {
         cell.gy[a] = (x[d] - x[b]) / twice;
         cell.q[a] = q[a];
         auto it = slot.find(c[a]);
-        if (it == slot.end()) it = slot.emplace(c[a], add(c[a])).first;
+        if (it == slot.end()) it = slot.emplace(c[a], add_particle(c[a])).first;
         cell.v[a] = int(it->second);
       }
       cells_.push_back(cell);
     }
-  if (fit_.size() < 2)
-    throw SceneError(scene.file, scene.line_of("sif.window_m"), "sif.window_m",
-                     "holds " + std::to_string(fit_.size()) +
-                         " ligament particles; the stress fit needs at least 2");
 }
 
 std::vector<double> SifSampler::state() const {
@@ -151,10 +176,22 @@ void SifSampler::restore(const std::vector<double>& s) {
 }
 
 SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride, double t) {
-  auto value = [&](std::size_t k, int field) { return rows[k * stride + field]; };
-  const int sig = 2 + normal_stress_, vel = normal_axis_;
+  const Fields value{rows, stride};
   SifSample s;
-  // Least-squares line K_app(r) = K + b r.
+  fit_stress(value, s);
+  const double alt_amplitude = fit_tip_modes(value, s);
+  const double J = j_integral(value, t);
+  s.k_j = (J < 0 ? -1.0 : 1.0) * std::sqrt(std::abs(J) * e_prime_);
+  s.k_j_normalised = s.k_j / scale_;
+  const double near_j = std::abs(s.k_j) / std::sqrt(2 * M_PI * dx_);
+  s.tip_alt_stress_kj = near_j > 0 ? alt_amplitude / near_j : 0.0;
+  return s;
+}
+
+
+// Least-squares line K_app(r) = K + b r.
+void SifSampler::fit_stress(const Fields& value, SifSample& s) const {
+  const int sig = 2 + normal_stress_;
   double n = 0, sr = 0, sk = 0, srr = 0, srk = 0;
   std::vector<double> kr;
   for (const auto& [k, r] : fit_) {
@@ -176,7 +213,11 @@ SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride, doub
     res += e * e;
   }
   s.fit_residual = std::sqrt(res / n) / std::abs(scale_);
+}
 
+// The tip modes and the opening velocity; returns |A| of the alternating σ_nn fit (Pa).
+double SifSampler::fit_tip_modes(const Fields& value, SifSample& s) const {
+  const int sig = 2 + normal_stress_, vel = normal_axis_;
   auto odd_even = [](const std::vector<double>& v) {
     if (v.size() < 2) return 0.0;
     double alt = 0, mean = 0;
@@ -240,7 +281,11 @@ SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride, doub
     }
   }
   s.opening_velocity = op.empty() ? 0.0 : op.front();
+  return alt_amplitude;
+}
 
+// The J integral of this sample; keeps its velocities for the next one's ü.
+double SifSampler::j_integral(const Fields& value, double t) {
   // Dynamic J integral, domain form (see the header). Fields per vertex: v (0, 1),
   // σ xx, yy, xy (2, 3, 4), u (5, 6).
   const double ex = ahead_x_, ey = ahead_y_;
@@ -299,11 +344,7 @@ SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride, doub
     for (std::size_t k = 0; k < np; ++k)
       for (int i = 0; i < 2; ++i) prev_v_[2 * k + std::size_t(i)] = value(k, i);
   }
-  s.k_j = (J < 0 ? -1.0 : 1.0) * std::sqrt(std::abs(J) * e_prime_);
-  s.k_j_normalised = s.k_j / scale_;
-  const double near_j = std::abs(s.k_j) / std::sqrt(2 * M_PI * dx_);
-  s.tip_alt_stress_kj = near_j > 0 ? alt_amplitude / near_j : 0.0;
-  return s;
+  return J;
 }
 
 std::vector<double> fit_alternating(const std::vector<std::vector<double>>& basis,

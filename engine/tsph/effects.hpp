@@ -1,6 +1,6 @@
 #pragma once
 // The effects a scene may ask for: one list of named flags. The scene keeps them as booleans
-// (Scene::effects); the run turns them into compile-time flags once (engine/src/run_2d.cpp), so
+// (Scene::effects); the run turns them into compile-time flags once (engine/src/run.cpp), so
 // a step without an effect carries none of its work.
 //
 // Adding an effect: a flag and a keyword here, the `if constexpr (Effects::name)` where it acts,

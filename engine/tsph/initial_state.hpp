@@ -19,9 +19,7 @@ struct BoundaryCombination {
   int mask = 0;             // bit k: Component k prescribed
   int traction_axis = -1;   // normal axis of a traction edge (0: x, 1: y), OUTWARD, -1: none
   std::array<TimeFunction, COMPONENTS> f;
-  TimeFunction stress_nn, stress_nt;  // OUTWARD: σ_nn, σ_nt in the edge's (n, t) frame
-  bool wall = false;                  // OUTWARD: v·n = velocity_n prescribed instead of σ_nn
-  TimeFunction velocity_n;
+  TurningFrame turning;     // OUTWARD: what the edge prescribes in its (n, t) frame
   std::vector<int> groups;  // indices into Scene::boundaries
   bool prescribes(Component c) const { return mask & (1 << int(c)); }
 };
@@ -44,9 +42,9 @@ struct InitialState {
   // crack_of = the crack a face particle lies on, -1 otherwise.
   std::vector<int> face, crack_of;
   std::size_t split_particles = 0;
-  /// Δx_min of the time step (docs/method.md §7): the nominal spacing of a regular lattice, the
-  /// shortest cell edge of a jittered or graded one.
-  double min_spacing = 0;
+  /// Δx_min of the time step (docs/method.md §7): the nominal spacing (Scene::spacing()) of a
+  /// regular lattice, the shortest cell edge of a jittered, graded or disk one.
+  double shortest_spacing = 0;
   std::size_t size() const { return x.size(); }
 };
 

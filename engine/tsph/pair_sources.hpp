@@ -19,9 +19,9 @@
 #include <cstdint>
 
 #include "tsph/cell_list.hpp"
-#include "tsph/corrected_operators.hpp"
-#include "tsph/cubic_spline.hpp"
-#include "tsph/voigt.hpp"
+#include "tsph/kernels/corrected_operators.hpp"
+#include "tsph/kernels/cubic_spline.hpp"
+#include "tsph/kernels/voigt.hpp"
 
 namespace tsph {
 

@@ -10,9 +10,9 @@
 #include <cstdint>
 
 #include "tsph/cell_list.hpp"
-#include "tsph/corrected_operators.hpp"
-#include "tsph/crack_visibility.hpp"
-#include "tsph/cubic_spline.hpp"
+#include "tsph/kernels/corrected_operators.hpp"
+#include "tsph/kernels/crack_visibility.hpp"
+#include "tsph/kernels/cubic_spline.hpp"
 #include "tsph/pair_sources.hpp"
 
 namespace tsph {

@@ -6,7 +6,7 @@
 #include <cstddef>
 #include <string>
 
-#include "tsph/voigt.hpp"
+#include "tsph/kernels/voigt.hpp"
 
 namespace tsph {
 

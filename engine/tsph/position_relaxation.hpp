@@ -1,7 +1,7 @@
 #pragma once
 // Position relaxation (scene key time.position_relaxation = α; not part of docs/method.md): after
 // step 2 has moved the real particles, one damped Jacobi sweep removes the fraction α of their
-// non-affine displacement over the cells (kernels/tsph/position_relaxation_kernel.hpp has the
+// non-affine displacement over the cells (kernels/tsph/kernels/position_relaxation_kernel.hpp has the
 // formula). Why: with moving particles the particles are advanced by a velocity value while the
 // stress integrates a velocity gradient; the two differ on the velocity's particle-scale rough
 // part, so the arrangement drifts by a little each step that no strain records and no force
@@ -13,7 +13,7 @@
 // and writes each particle's own shift, pass 3 adds it; the same bits on any number of threads.
 #include <Kokkos_Core.hpp>
 
-#include "tsph/position_relaxation_kernel.hpp"
+#include "tsph/kernels/position_relaxation_kernel.hpp"
 #include "tsph/scene.hpp"
 
 namespace tsph {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "tsph/checkpoint.hpp"
+#include "tsph/initial_state.hpp"
 #include "tsph/output.hpp"
 #include "tsph/scene.hpp"
 
@@ -45,7 +46,8 @@ RunSummary resume_run(const std::string& dir, RunOptions options);
 /// The overrides a resume accepts: "time.end_s=…" (spaces allowed around the key).
 bool resume_accepts(const std::string& override_text);
 
-/// Time step of a scene: dt_s, or courant · Δx_min / c with Δx_min the initial state's.
-double scene_dt(const Scene& scene, double min_spacing);
+/// Time step of a scene: dt_s, or courant · Δx_min / c with Δx_min the initial state's
+/// shortest spacing.
+double scene_dt(const Scene& scene, const InitialState& init);
 
 }  // namespace tsph

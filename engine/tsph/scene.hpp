@@ -84,6 +84,22 @@ struct TimeFunction {
   bool operator==(const TimeFunction& o) const;
 };
 
+/// What an edge whose (n, t) frame turns with the body prescribes in that frame: the host side
+/// of a turning boundary kind (boundary/turning_edges.hpp applies it). A kind is its fields here,
+/// its keys in scene/boundaries.cpp, and its table and device functions in turning_edges.hpp.
+struct TurningFrame {
+  /// traction_normal = "outward": σ_nn and σ_nt (default 0: traction-free).
+  TimeFunction stress_nn, stress_nt;
+  /// velocity = { normal = v }: a wall, v·n = velocity_n(t) and σ_nt = stress_nt; σ_nn is not
+  /// prescribed.
+  bool wall = false;
+  TimeFunction velocity_n;
+  bool operator==(const TurningFrame& o) const {
+    return stress_nn == o.stress_nn && stress_nt == o.stress_nt && wall == o.wall &&
+           velocity_n == o.velocity_n;
+  }
+};
+
 /// Spatial function of an initial field.
 struct SpaceFunction {
   enum class Kind { Constant, Sine, Linear, Quadratic };
@@ -118,14 +134,10 @@ struct BoundaryGroup {
   bool traction = false;
   std::array<double, 2> normal{0, 0};  // outward unit normal of a traction edge; only its axis
                                        // is used ([0, 1] or [1, 0] when inferred from stresses)
-  /// traction_normal = "outward": the normal follows the boundary of the cells and turns with
-  /// the body; σ_nn, σ_nt prescribed in that frame (traction is true as well).
+  /// traction_normal = "outward" (or a wall): the normal follows the boundary of the cells and
+  /// turns with the body; `turning` says what is prescribed in that frame (traction is true).
   bool outward = false;
-  TimeFunction stress_nn, stress_nt;
-  /// velocity = { normal = v }: a wall (outward is true as well), v·n = velocity_n(t) in the
-  /// turning frame, σ_nt = stress_nt; σ_nn is not prescribed.
-  bool wall = false;
-  TimeFunction velocity_n;
+  TurningFrame turning;
 };
 
 struct Probe {
@@ -233,10 +245,14 @@ struct Scene {
   std::map<std::string, int> lines;
 
   int dim() const { return particles.dim(); }
-  /// Smallest initial spacing over the axes in use (before grading and jitter).
-  double min_spacing() const;
-  /// The tip filter's radius R in metres (radius_spacings · the smallest spacing).
-  double tip_filter_radius() const { return tip_filter.radius_spacings * min_spacing(); }
+  /// The nominal spacing Δx: the smallest lattice spacing over the axes in use, before grading
+  /// and jitter (R/rings on a disk). It sets the lengths below; the time step uses the layout's
+  /// shortest spacing (InitialState::shortest_spacing).
+  double spacing() const;
+  /// The kernel's support radius R = κ Δx (m).
+  double support_radius() const { return kernel.support_ratio * spacing(); }
+  /// The tip filter's radius in metres (radius_spacings · Δx).
+  double tip_filter_radius() const { return tip_filter.radius_spacings * spacing(); }
   /// The line of `key`, or of the nearest enclosing key that has one ("a.b.c", then "a.b",
   /// then "a"); 0 when none has.
   int line_of(const std::string& key) const;

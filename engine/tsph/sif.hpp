@@ -32,6 +32,7 @@
 // K_J = sign(J) √(|J| E'), E' = E/(1 − ν²) in plane strain, E in plane stress (mode I).
 #include <cstddef>
 #include <limits>
+#include <map>
 #include <utility>
 #include <vector>
 
@@ -84,6 +85,23 @@ class SifSampler {
   std::size_t j_cells() const { return cells_.size(); }
 
  private:
+  struct Fields {  // the gathered rows: particle k, field f
+    const std::vector<double>& rows;
+    int stride;
+    double operator()(std::size_t k, int f) const { return rows[k * std::size_t(stride) + std::size_t(f)]; }
+  };
+  struct Tip {  // what the plans share
+    double tol = 0;
+    std::map<long, std::vector<int>> behind;  // distance key -> particles behind on the line
+  };
+  std::size_t add_particle(int i);
+  Tip plan_stress_fit(const Scene& scene, const InitialState& init);
+  void plan_alternating(const Scene& scene, const InitialState& init, const Tip& tip);
+  void plan_j_domain(const Scene& scene, const InitialState& init);
+  void fit_stress(const Fields& value, SifSample& s) const;
+  double fit_tip_modes(const Fields& value, SifSample& s) const;
+  double j_integral(const Fields& value, double t);
+
   struct Face {
     int upper = -1, lower = -1;  // positions in particles_; lower = -1: one-sided (half model)
   };

@@ -24,7 +24,7 @@ namespace {
 }
 
 void check_accepted(const tsph::Scene& s) {
-  const double dx = s.min_spacing(), c = s.material.wave_speed();
+  const double dx = s.spacing(), c = s.material.wave_speed();
   if (!(std::isfinite(dx) && dx > 0)) bug("accepted scene has a bad spacing", std::to_string(dx));
   if (!(std::isfinite(c) && c > 0)) bug("accepted scene has a bad wave speed", std::to_string(c));
   // Time functions and initial fields are evaluated by the run; they must not trap here.

@@ -392,7 +392,7 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
                        double dt, int steps) {
   const int dim = scene.dim();
   const int N = int(initial.x.size());
-  const double R = scene.kernel.support_ratio * scene.min_spacing();
+  const double R = scene.support_radius();
   const double h = R / 2;
   const bool corr = scene.kernel.correction;
   const bool linear_exact = scene.kernel.fi == FiChoice::LinearExact;
@@ -413,7 +413,7 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
 
   // Boundary membership, once, on the initial positions.
   std::vector<Prescription> pre(N);
-  const double default_tol = 0.25 * scene.min_spacing();
+  const double default_tol = 0.25 * scene.spacing();
   for (const auto& grp : scene.boundaries) {
     const double tol = grp.where.tol >= 0 ? grp.where.tol : default_tol;
     int axis = -1;
@@ -438,7 +438,7 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
       if (axis >= 0) pre[i].traction_axes.push_back(axis);
       if (grp.outward) {
         const BoundaryGroup* o = pre[i].outward;
-        if (o && !(o->stress_nn == grp.stress_nn && o->stress_nt == grp.stress_nt))
+        if (o && !(o->turning.stress_nn == grp.turning.stress_nn && o->turning.stress_nt == grp.turning.stress_nt))
           throw std::runtime_error("reference: particle " + std::to_string(i) +
                                    " gets two different outward tractions");
         pre[i].outward = &grp;
@@ -595,8 +595,8 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
       if (pre[i].outward) {
         const Mat& Q = frame[i][1];
         Mat local = Q.transpose() * tensor(sb) * Q;
-        local(0, 0) = pre[i].outward->stress_nn(t_half);
-        local(0, 1) = local(1, 0) = pre[i].outward->stress_nt(t_half);
+        local(0, 0) = pre[i].outward->turning.stress_nn(t_half);
+        local(0, 1) = local(1, 0) = pre[i].outward->turning.stress_nt(t_half);
         sb = voigt(Q * local * Q.transpose());
       }
       Mat L;
@@ -637,8 +637,8 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
       if (pre[i].outward) {
         const Mat old = frame[i][0].transpose() * tensor(st.sigma[i]) * frame[i][0];
         const Vec t_half_dir = frame[i][1].col(1);
-        const double snn = pre[i].outward->stress_nn(t_new);
-        const double snt = pre[i].outward->stress_nt(t_new);
+        const double snn = pre[i].outward->turning.stress_nn(t_new);
+        const double snt = pre[i].outward->turning.stress_nt(t_new);
         Mat local;
         local(0, 0) = snn;
         local(0, 1) = local(1, 0) = snt;

@@ -70,7 +70,7 @@ ParticleLayout parse_particles(const TableReader& root, const Material& material
       r.fail("rings", "must be in [1, " + std::to_string(MAX_DISK_RINGS) +
                           "] rings around the centre particle, got " + std::to_string(rings));
     // The bounding square with the ring spacing R/rings on both axes, so spacing() and
-    // Scene::min_spacing() need no special case.
+    // Scene::spacing() need no special case.
     p.origin = {centre[0] - radius, centre[1] - radius};
     p.size = {2 * radius, 2 * radius};
     p.count = {int(2 * rings + 1), int(2 * rings + 1)};

@@ -81,8 +81,8 @@ std::vector<BoundaryGroup> parse_boundaries(const TableReader& root, int dim) {
     if (wall) {
       if (dim == 1) r.fail("velocity", "a wall's normal velocity needs a 2D scene; use velocity_x");
       const TableReader w(c, r.subtable("velocity"), r.key("velocity"), {"normal"});
-      b.velocity_n = parse_time_function(c, w.required("normal"), w.key("normal"));
-      b.wall = true;
+      b.turning.velocity_n = parse_time_function(c, w.required("normal"), w.key("normal"));
+      b.turning.wall = true;
       for (const char* k : {"velocity_x", "velocity_y", "stress_nn"})
         if (r.has(k))
           r.fail(k,
@@ -110,9 +110,9 @@ std::vector<BoundaryGroup> parse_boundaries(const TableReader& root, int dim) {
                  "frame: use stress_nn and stress_nt (default 0, traction-free)");
       b.traction = b.outward = true;
       if (r.has("stress_nn"))
-        b.stress_nn = parse_time_function(c, *r.get("stress_nn"), r.key("stress_nn"));
+        b.turning.stress_nn = parse_time_function(c, *r.get("stress_nn"), r.key("stress_nn"));
       if (r.has("stress_nt"))
-        b.stress_nt = parse_time_function(c, *r.get("stress_nt"), r.key("stress_nt"));
+        b.turning.stress_nt = parse_time_function(c, *r.get("stress_nt"), r.key("stress_nt"));
     } else {
       for (const char* k : {"stress_nn", "stress_nt"})
         if (r.has(k))

@@ -6,17 +6,16 @@
 //               components overwrite the updated ones.
 // The kinds, each with its own tables: prescribed values per component (any group), traction
 // edges along an axis (σ_tt from the constrained law in x, y), and edges that turn with the body
-// (turning_edges.hpp, in the edge's own (n, t) frame): traction edges (σ_nn, σ_nt) and walls
-// (v·n, σ_nt).
+// (turning_edges.hpp, in the edge's own (n, t) frame, with kinds of their own).
 #include <Kokkos_Core.hpp>
 
 #include <algorithm>
 #include <vector>
 
 #include "tsph/boundary/turning_edges.hpp"
-#include "tsph/capture.hpp"
+#include "tsph/kernels/capture.hpp"
 #include "tsph/initial_state.hpp"
-#include "tsph/voigt.hpp"
+#include "tsph/kernels/voigt.hpp"
 
 namespace tsph {
 
@@ -65,8 +64,6 @@ struct TractionEdges {
 template <int Dim, class Scalar, class Mem>
 struct BoundaryApply {
   static constexpr int NS = voigt_size(Dim);
-  /// traction.axis of a wall (velocity = { normal = v }): a turning frame, v·n and σ_nt held.
-  static constexpr int WALL = BoundaryCombination::OUTWARD + 1;
   PrescribedValues<Dim, Scalar, Mem> values;
   TractionEdges<Scalar, Mem> traction;
 
@@ -75,11 +72,8 @@ struct BoundaryApply {
     if (combo < 0) return;
     PrescribedValues<Dim, Scalar, Mem>::put(values.half, combo, values.mask(combo), fv, fs);
     if constexpr (Dim == 2) {
-      const int axis = traction.axis(combo);
-      if (axis == BoundaryCombination::OUTWARD)
-        traction.turning.at_half(i, combo, fs);
-      else if (axis == WALL)
-        traction.turning.wall_half(i, combo, fv, fs);
+      if (traction.axis(combo) == BoundaryCombination::OUTWARD)
+        traction.turning.half(i, combo, fv, fs);
     }
   }
 
@@ -93,9 +87,7 @@ struct BoundaryApply {
     if constexpr (Dim == 2) {
       const int axis = traction.axis(combo);
       if (axis == BoundaryCombination::OUTWARD) {
-        traction.turning.at_full(i, combo, s_old, L, nu_bar, e_bar, dt, s);
-      } else if (axis == WALL) {
-        traction.turning.wall_full(i, combo, v, s);
+        traction.turning.full(i, combo, s_old, L, nu_bar, e_bar, dt, v, s);
       } else if (axis >= 0) {
         const int nn = axis == 0 ? voigt::XX : voigt::YY;
         const int tt = axis == 0 ? voigt::YY : voigt::XX;
@@ -132,9 +124,7 @@ class BoundaryConditions {
     auto ht = Kokkos::create_mirror_view(apply_.traction.axis);
     for (std::size_t c = 0; c < combos_.size(); ++c) {
       hm(c) = combos_[c].mask;
-      const bool wall = combos_[c].traction_axis == BoundaryCombination::OUTWARD && combos_[c].wall;
-      ht(c) =
-          Dim == 2 ? (wall ? BoundaryApply<Dim, Scalar, Mem>::WALL : combos_[c].traction_axis) : -1;
+      ht(c) = Dim == 2 ? combos_[c].traction_axis : -1;
     }
     Kokkos::deep_copy(v.mask, hm);
     Kokkos::deep_copy(apply_.traction.axis, ht);
@@ -159,14 +149,12 @@ class BoundaryConditions {
     Kokkos::deep_copy(exec, apply_.values.full, full_host_);
     if (apply_.traction.turning.size() == 0) return;
     for (std::size_t c = 0; c < combos_.size(); ++c) {
-      const bool on = combos_[c].traction_axis == BoundaryCombination::OUTWARD;
-      load_host_(c, 0) = on ? Scalar(combos_[c].stress_nn(t_half)) : Scalar(0);
-      load_host_(c, 1) = on ? Scalar(combos_[c].stress_nt(t_half)) : Scalar(0);
-      load_host_(c, 2) = on ? Scalar(combos_[c].stress_nn(t_full)) : Scalar(0);
-      load_host_(c, 3) = on ? Scalar(combos_[c].stress_nt(t_full)) : Scalar(0);
-      const bool wall = on && combos_[c].wall;
-      load_host_(c, 4) = wall ? Scalar(combos_[c].velocity_n(t_half)) : Scalar(0);
-      load_host_(c, 5) = wall ? Scalar(combos_[c].velocity_n(t_full)) : Scalar(0);
+      if (combos_[c].traction_axis != BoundaryCombination::OUTWARD) {
+        for (int k = 0; k < 6; ++k) load_host_(c, k) = Scalar(0);
+        continue;
+      }
+      CurvedEdges<Scalar, Mem>::fill_loads(combos_[c].turning, t_half, t_full,
+                                           [&](int k) -> Scalar& { return load_host_(c, k); });
     }
     Kokkos::deep_copy(exec, apply_.traction.turning.load, load_host_);
   }

@@ -1,14 +1,16 @@
 #pragma once
-// Traction edges whose (n, t) frame turns with the body (traction_normal = "outward",
-// scene.hpp; docs/method.md §5.2-§5.4 in a rotated frame), the device side: the edge particles,
-// their boundary neighbours, the frames of the current step and the prescribed σ_nn, σ_nt.
-// BoundaryConditions (boundary_conditions.hpp) fills it (frames before step 1, loads with the
-// other prescribed values) and step 2 calls the two updates below for a particle of such an edge.
+// Edges whose (n, t) frame turns with the body (scene.hpp TurningFrame; docs/method.md
+// §5.2-§5.4 in a rotated frame), the device side: the edge particles, their boundary neighbours,
+// the frames of the current step, and per boundary combination its kind and its prescribed
+// values. The kinds: a traction edge (traction_normal = "outward": σ_nn, σ_nt) and a wall
+// (velocity = { normal = v }: v·n, σ_nt). BoundaryConditions (boundary_conditions.hpp) fills the
+// frames before step 1 and the loads with the other prescribed values (fill_loads), and step 2
+// calls half() and full() for a particle of such an edge.
 #include <Kokkos_Core.hpp>
 
 #include <vector>
 
-#include "tsph/edge_frame.hpp"
+#include "tsph/kernels/edge_frame.hpp"
 #include "tsph/initial_state.hpp"
 
 namespace tsph {
@@ -23,8 +25,40 @@ struct CurvedEdges {
   // Per boundary combination: σ_nn, σ_nt at t^{n+½} (0, 1) and t^{n+1} (2, 3); a wall's v·n at
   // t^{n+½} (4) and t^{n+1} (5).
   Kokkos::View<Scalar* [6], Mem> load;
+  static constexpr int TRACTION = 0, WALL = 1;
+  Kokkos::View<int*, Mem> kind;  // per boundary combination
 
   std::size_t size() const { return particle.extent(0); }
+
+  /// The kind of a combination's turning frame, for `kind`.
+  static int kind_of(const TurningFrame& f) { return f.wall ? WALL : TRACTION; }
+  /// The row of `load` for a combination's turning frame at t^{n+½} and t^{n+1}.
+  template <class Row>
+  static void fill_loads(const TurningFrame& f, double t_half, double t_full, Row&& row) {
+    row(0) = Scalar(f.stress_nn(t_half));
+    row(1) = Scalar(f.stress_nt(t_half));
+    row(2) = Scalar(f.stress_nn(t_full));
+    row(3) = Scalar(f.stress_nt(t_full));
+    row(4) = f.wall ? Scalar(f.velocity_n(t_half)) : Scalar(0);
+    row(5) = f.wall ? Scalar(f.velocity_n(t_full)) : Scalar(0);
+  }
+
+  /// t^{n+½} for a particle of a turning edge of combination `combo`.
+  KOKKOS_INLINE_FUNCTION void half(int i, int combo, Scalar (&fv)[2], Scalar (&fs)[3]) const {
+    if (kind(combo) == WALL)
+      wall_half(i, combo, fv, fs);
+    else
+      at_half(i, combo, fs);
+  }
+  /// t^{n+1} for a particle of a turning edge of combination `combo`.
+  KOKKOS_INLINE_FUNCTION void full(int i, int combo, const Scalar (&s_old)[3],
+                                   const Scalar (&L)[2][2], Scalar nu_bar, Scalar e_bar, Scalar dt,
+                                   Scalar (&v)[2], Scalar (&s)[3]) const {
+    if (kind(combo) == WALL)
+      wall_full(i, combo, v, s);
+    else
+      at_full(i, combo, s_old, L, nu_bar, e_bar, dt, s);
+  }
 
   /// §5.2 in the edge frame: f_I keeps its σ_tt, σ_nn and σ_nt take the values at t^{n+½}.
   KOKKOS_INLINE_FUNCTION void at_half(int i, int combo, Scalar (&fs)[3]) const {
@@ -93,6 +127,11 @@ CurvedEdges<Scalar, Mem> make_curved_edges(const InitialState& init, std::size_t
   c.slot = Kokkos::View<int*, Mem>("tsph::edge::slot", m > 0 ? init.size() : 0);
   c.frame = Kokkos::View<Scalar* [6], Mem>("tsph::edge::frame", m);
   c.load = Kokkos::View<Scalar* [6], Mem>("tsph::edge::load", combinations);
+  c.kind = Kokkos::View<int*, Mem>("tsph::edge::kind", combinations);
+  auto hk = Kokkos::create_mirror_view(c.kind);
+  for (std::size_t k = 0; k < init.combinations.size(); ++k)
+    hk(k) = CurvedEdges<Scalar, Mem>::kind_of(init.combinations[k].turning);
+  Kokkos::deep_copy(c.kind, hk);
   auto hp = Kokkos::create_mirror_view(c.particle);
   auto hv = Kokkos::create_mirror_view(c.prev);
   auto hn = Kokkos::create_mirror_view(c.next);

@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "tsph/capture.hpp"
+#include "tsph/kernels/capture.hpp"
 #include "tsph/fixed_order_sum.hpp"
 #include "tsph/solver/state.hpp"
 #include "tsph/solver/weights.hpp"
@@ -154,7 +154,7 @@ std::pair<int, double> most_energetic(const State& st) {
 
 /// The real particle with the largest small-strain component |ε| = |De⁻¹σ| (engineering shear
 /// halved; the first of equals) and that strain, for the "needs moving-particles" warning and
-/// the strain guard (run_impl.hpp).
+/// the strain guard (engine/src/run/strain_guard.hpp).
 template <class State>
 std::pair<int, double> most_strained(const State& st) {
   using Scalar = typename State::Scalar;

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "tsph/capture.hpp"
+#include "tsph/kernels/capture.hpp"
 #include "tsph/solver/state.hpp"
 #include "tsph/triangulation.hpp"
 

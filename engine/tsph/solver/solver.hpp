@@ -2,7 +2,8 @@
 // The UL-TSPH solver on Kokkos (docs/method.md): constructs its state from the scene and the
 // initial state, and advances it one step at a time. Templated on dimension, scalar type, the
 // scene's effects and the execution space; one instantiation per run, chosen once at the start
-// (engine/src/run_2d.cpp). The phases are free functions of the state, in their own files.
+// (engine/src/run_effects.cpp.in). The phases are free functions of the state, in their own
+// files; make_state sets a state up and advance takes one step.
 #include <Kokkos_Core.hpp>
 
 #include <stdexcept>
@@ -59,6 +60,96 @@ void upload_particles(State& st, const InitialState& init) {
   Kokkos::deep_copy(st.real_crack, hk);
 }
 
+/// A solver state set up for a scene: material law, support, value rules, particles, cells,
+/// prescriptions, geometry, weights and the treatments' plans. `strategy`: how the step
+/// kernels get their pairs (pair_sources.hpp); the default is the fastest measured
+/// (docs/results/benchmarks.md), the others are there for the benchmarks and their tests.
+template <class State>
+State make_state(const Scene& scene, const InitialState& init, double dt,
+                 typename State::ExecSpace exec = {}, LoopStrategy strategy = {}) {
+  using Scalar = typename State::Scalar;
+  constexpr int Dim = State::Dim;
+  if (strategy.pairs != PairStrategy::Cached &&
+      (!scene.cracks.empty() || scene.tip_filter.enabled))
+    throw std::invalid_argument(std::string("make_state: pairs = ") + to_string(strategy.pairs) +
+                                " does not support cracks or a tip filter (they read the "
+                                "stored weights); use pairs = cached");
+  if (strategy.pairs == PairStrategy::CellWalk && strategy.policy == LoopPolicy::Team)
+    throw std::invalid_argument(
+        "make_state: the team policy splits a target's pair range over "
+        "vector lanes; pairs = cell-walk has no pair range");
+  State s;
+  s.scene = scene;
+  s.exec = exec;
+  s.dt = dt;
+  s.strategy = strategy;
+  const auto& m = scene.material;
+  s.law = m.model == MaterialModel::Bar1D
+              ? Elasticity<Dim, Scalar>::bar(Scalar(m.youngs_modulus))
+          : m.model == MaterialModel::PlaneStress
+              ? Elasticity<Dim, Scalar>::plane_stress(Scalar(m.youngs_modulus),
+                                                      Scalar(m.poisson_ratio))
+              : Elasticity<Dim, Scalar>::plane_strain(Scalar(m.youngs_modulus),
+                                                      Scalar(m.poisson_ratio));
+  const double nu = m.poisson_ratio, E = m.youngs_modulus;
+  if (m.model == MaterialModel::PlaneStrain) {
+    s.nu_bar = Scalar(nu / (1 - nu));
+    s.e_bar = Scalar(E / (1 - nu * nu));
+  } else {
+    s.nu_bar = Scalar(nu);
+    s.e_bar = Scalar(E);
+  }
+  s.radius = Scalar(scene.support_radius());
+  if (!scene.kernel.correction) {
+    s.real_rule = s.virtual_rule = ValueRule::Plain;
+  } else if (scene.kernel.fi == FiChoice::Paper) {
+    s.real_rule = s.virtual_rule = ValueRule::Shepard;
+  } else {
+    s.real_rule = ValueRule::Fpm;
+    s.virtual_rule = ValueRule::Shepard;  // not used for values: cell-vertex averages instead
+  }
+  s.vertex_values = scene.kernel.correction && scene.kernel.fi == FiChoice::LinearExact;
+  s.tip_faces.resolve(scene, init);
+  upload_particles(s, init);
+  set_mesh(s, init.mesh);
+  s.boundary = BoundaryConditions<Dim, Scalar, typename State::Mem>(init);
+  update_geometry(s);
+  update_weights(s);
+  plan_tip_filter(s, scene, init);
+  s.relax.alpha = Scalar(scene.time.position_relaxation);
+  return s;
+}
+
+/// One time step tⁿ → tⁿ⁺¹ (docs/method.md §4): the prescriptions at t^{n+½} and t^{n+1}, the
+/// two Taylor steps, the treatments, and with moving particles the new geometry and weights.
+template <class State>
+void advance(State& s) {
+  using Scalar = typename State::Scalar;
+  using Effects = typename State::Effects;
+  Kokkos::Profiling::pushRegion("tsph::step");
+  // Times as products, not running sums, so a switch at k·Δt lands on step k.
+  const double t_half = s.t0 + (double(s.step) + 0.5) * s.dt;
+  const double t_full = s.t0 + double(s.step + 1) * s.dt;
+  if (s.tip_filter.enabled() && s.tip_filter.stress_increment)
+    s.tip_filter.remember(s.exec, s.real.stresses());
+  s.boundary.update(s.exec, t_half, t_full);
+  const Scalar half = Effects::moving_particles ? Scalar(0.5 * s.dt) : Scalar(0);
+  const Scalar full = Effects::moving_particles ? Scalar(s.dt) : Scalar(0);
+  s.boundary.update_frames(s.exec, s.real.positions(), s.real.velocities(), half, full);
+  taylor_step1(s);
+  taylor_step2(s);
+  filter_tip(s);
+  if constexpr (Effects::moving_particles) {
+    relax_positions(s);
+    update_geometry(s);
+    update_weights(s);
+  }
+  s.t = t_full;
+  ++s.step;
+  Kokkos::Profiling::popRegion();
+}
+
+/// What a run holds: a solver state, advanced one step at a time, and what a run reads of it.
 template <int Dim, class Scalar, class Effects, class ExecSpace>
 class Solver {
  public:
@@ -69,102 +160,25 @@ class Solver {
   static constexpr int NS = State::NS;
   static constexpr int GATHERED = 2 * Dim + NS;
 
-  /// `strategy`: how the step kernels get their pairs (pair_sources.hpp); the default is the
-  /// fastest measured (docs/results/benchmarks.md), the others are there for bench_step.
-  Solver(const Scene& scene, const InitialState& init, double dt, ExecSpace exec = ExecSpace(),
-         LoopStrategy strategy = LoopStrategy()) {
-    if (strategy.pairs != PairStrategy::Cached &&
-        (!scene.cracks.empty() || scene.tip_filter.enabled))
-      throw std::invalid_argument(std::string("Solver: pairs = ") + to_string(strategy.pairs) +
-                                  " does not support cracks or a tip filter (they read the "
-                                  "stored weights); use pairs = cached");
-    if (strategy.pairs == PairStrategy::CellWalk && strategy.policy == LoopPolicy::Team)
-      throw std::invalid_argument(
-          "Solver: the team policy splits a target's pair range over "
-          "vector lanes; pairs = cell-walk has no pair range");
-    s_.scene = scene;
-    s_.exec = exec;
-    s_.dt = dt;
-    s_.strategy = strategy;
-    const auto& m = scene.material;
-    s_.law = m.model == MaterialModel::Bar1D
-                 ? Elasticity<Dim, Scalar>::bar(Scalar(m.youngs_modulus))
-             : m.model == MaterialModel::PlaneStress
-                 ? Elasticity<Dim, Scalar>::plane_stress(Scalar(m.youngs_modulus),
-                                                         Scalar(m.poisson_ratio))
-                 : Elasticity<Dim, Scalar>::plane_strain(Scalar(m.youngs_modulus),
-                                                         Scalar(m.poisson_ratio));
-    const double nu = m.poisson_ratio, E = m.youngs_modulus;
-    if (m.model == MaterialModel::PlaneStrain) {
-      s_.nu_bar = Scalar(nu / (1 - nu));
-      s_.e_bar = Scalar(E / (1 - nu * nu));
-    } else {
-      s_.nu_bar = Scalar(nu);
-      s_.e_bar = Scalar(E);
-    }
-    s_.radius = Scalar(scene.kernel.support_ratio * scene.min_spacing());
-    if (!scene.kernel.correction) {
-      s_.real_rule = s_.virtual_rule = ValueRule::Plain;
-    } else if (scene.kernel.fi == FiChoice::Paper) {
-      s_.real_rule = s_.virtual_rule = ValueRule::Shepard;
-    } else {
-      s_.real_rule = ValueRule::Fpm;
-      s_.virtual_rule = ValueRule::Shepard;  // not used for values: cell-vertex averages instead
-    }
-    s_.vertex_values = scene.kernel.correction && scene.kernel.fi == FiChoice::LinearExact;
-    s_.tip_faces.resolve(scene, init);
-    upload_particles(s_, init);
-    set_mesh(s_, init.mesh);
-    s_.boundary = BoundaryConditions<Dim, Scalar, Mem>(init);
-    update_geometry(s_);
-    update_weights(s_);
-    plan_tip_filter(s_, scene, init);
-    s_.relax.alpha = Scalar(scene.time.position_relaxation);
-  }
+  Solver(const Scene& scene, const InitialState& init, double dt, ExecSpace exec = ExecSpace())
+      : s_(make_state<State>(scene, init, dt, exec)) {}
+  /// A state set up otherwise (make_state with another pair strategy).
+  explicit Solver(State state) : s_(std::move(state)) {}
 
   /// One time step tⁿ → tⁿ⁺¹.
-  void step() {
-    Kokkos::Profiling::pushRegion("tsph::step");
-    // Times as products, not running sums, so a switch at k·Δt lands on step k.
-    const double t_half = s_.t0 + (double(s_.step) + 0.5) * s_.dt;
-    const double t_full = s_.t0 + double(s_.step + 1) * s_.dt;
-    if (s_.tip_filter.enabled() && s_.tip_filter.stress_increment)
-      s_.tip_filter.remember(s_.exec, s_.real.stresses());
-    s_.boundary.update(s_.exec, t_half, t_full);
-    const Scalar half = Effects::moving_particles ? Scalar(0.5 * s_.dt) : Scalar(0);
-    const Scalar full = Effects::moving_particles ? Scalar(s_.dt) : Scalar(0);
-    s_.boundary.update_frames(s_.exec, s_.real.positions(), s_.real.velocities(), half, full);
-    taylor_step1(s_);
-    taylor_step2(s_);
-    filter_tip(s_);
-    if constexpr (Effects::moving_particles) {
-      relax_positions(s_);
-      update_geometry(s_);
-      update_weights(s_);
-    }
-    s_.t = t_full;
-    ++s_.step;
-    Kokkos::Profiling::popRegion();
-  }
+  void step() { advance(s_); }
 
   // ---- what a run reads --------------------------------------------------------------------
   const Set& real() const { return s_.real; }
-  const Set& virtuals() const { return s_.virt; }
   Kokkos::Array<Field, Dim> displacement() const { return s_.disp; }
   double time() const { return s_.t; }
   long step_count() const { return s_.step; }
-  double dt() const { return s_.dt; }
   std::size_t real_count() const { return s_.real.size(); }
   std::size_t virtual_count() const { return s_.virt.size(); }
   std::size_t pair_count() const { return s_.to_virtual.list.pairs() + s_.to_real.list.pairs(); }
   int fpm_fallbacks() const { return s_.fpm_fallbacks; }
   const std::vector<std::string>& log() const { return s_.log; }
   int retriangulations() const { return s_.retriangulations; }
-  /// [tip_faces]: the cells whose vertex average takes a tip's traction as 0 (empty without).
-  const std::vector<int>& tip_face_cells() const { return s_.tip_faces.face_cells; }
-  /// The state itself, for the phases one by one (bench_step) and the studies.
-  const State& state() const { return s_; }
-  State& state() { return s_; }
 
   void save(Checkpoint& c) const { save_state(s_, c); }
   /// Continues from a saved state (same scene, same initial state); a checkpoint that does not

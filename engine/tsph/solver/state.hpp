@@ -12,7 +12,7 @@
 
 #include "tsph/boundary/boundary_conditions.hpp"
 #include "tsph/effects.hpp"
-#include "tsph/elasticity.hpp"
+#include "tsph/kernels/elasticity.hpp"
 #include "tsph/fixed_order_sum.hpp"
 #include "tsph/pair_sources.hpp"
 #include "tsph/pair_weights.hpp"

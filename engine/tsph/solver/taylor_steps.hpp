@@ -6,10 +6,10 @@
 //           then u and (moving particles) x advance.
 #include <Kokkos_Core.hpp>
 
-#include "tsph/capture.hpp"
-#include "tsph/corrected_operators.hpp"
+#include "tsph/kernels/capture.hpp"
+#include "tsph/kernels/corrected_operators.hpp"
 #include "tsph/solver/weights.hpp"
-#include "tsph/taylor_step.hpp"
+#include "tsph/kernels/taylor_step.hpp"
 
 namespace tsph {
 

@@ -7,7 +7,7 @@
 #include <algorithm>
 #include <string>
 
-#include "tsph/crack_visibility.hpp"
+#include "tsph/kernels/crack_visibility.hpp"
 #include "tsph/solver/state.hpp"
 
 namespace tsph {

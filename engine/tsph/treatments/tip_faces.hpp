@@ -12,7 +12,7 @@
 
 #include "tsph/initial_state.hpp"
 #include "tsph/scene.hpp"
-#include "tsph/voigt.hpp"
+#include "tsph/kernels/voigt.hpp"
 
 namespace tsph {
 
@@ -31,7 +31,7 @@ struct TipFaces {
     y0_ = init.y;
     for (std::size_t t = 0; t < o.tips.size(); ++t) {
       const auto [best, distance] = nearest_particle(init, o.tips[t]);
-      if (!(distance <= 0.5 * scene.min_spacing()))
+      if (!(distance <= 0.5 * scene.spacing()))
         throw std::invalid_argument("tip_faces.tip_m = [" + std::to_string(o.tips[t][0]) + ", " +
                                     std::to_string(o.tips[t][1]) +
                                     "]: no real particle within half a spacing of it (" +

@@ -29,7 +29,7 @@ void plan_tip_filter(State& st, const Scene& scene, const InitialState& init) {
     return bits;
   };
   using Filter = decltype(st.tip_filter);
-  st.tip_filter = Filter::plan(o.tips, o.ahead, 0.25 * scene.min_spacing(),
+  st.tip_filter = Filter::plan(o.tips, o.ahead, 0.25 * scene.spacing(),
                                scene.tip_filter_radius(), o.strength, o.every, o.velocity, o.stress,
                                o.stress_increment, init.x, init.y, st.virt.size(), keep_bits);
   if (o.order > 2 && State::Effects::moving_particles)

@@ -4,7 +4,7 @@
 // (n, t) is right-handed. Stress in Voigt order (σ_xx, σ_yy, σ_xy).
 #include <Kokkos_Core.hpp>
 
-#include "tsph/voigt.hpp"
+#include "tsph/kernels/voigt.hpp"
 
 namespace tsph {
 

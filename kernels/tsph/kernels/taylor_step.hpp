@@ -5,8 +5,8 @@
 // (base values: the real particle's own fields at tⁿ).
 #include <Kokkos_Core.hpp>
 
-#include "tsph/elasticity.hpp"
-#include "tsph/voigt.hpp"
+#include "tsph/kernels/elasticity.hpp"
+#include "tsph/kernels/voigt.hpp"
 
 namespace tsph {
 

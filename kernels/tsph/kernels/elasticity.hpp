@@ -3,7 +3,7 @@
 // Stress and rate of deformation in Voigt order: σ = (σ11, σ22, σ12), d = (d11, d22, 2 d12).
 #include <Kokkos_Core.hpp>
 
-#include "tsph/voigt.hpp"
+#include "tsph/kernels/voigt.hpp"
 
 namespace tsph {
 
