@@ -18,8 +18,8 @@
 //   GFLOP_per_s, GB_per_s counted flops and bytes (the model below) / time
 //   s_per_particle_step   1 / particle_steps_per_s
 //
-// ---- Flop and byte model (read off engine/tsph/solver/taylor_steps.hpp, kernels/tsph/kernels/) ---
-// d = Dim, ns = Voigt size (1D: 1, 2D: 3), S = sizeof(Scalar), nf = d + ns fields per particle
+// ---- Flop and byte model (read off engine/tsph/solver/taylor_steps.hpp, kernels/tsph/kernels/)
+// --- d = Dim, ns = Voigt size (1D: 1, 2D: 3), S = sizeof(Scalar), nf = d + ns fields per particle
 // (velocity + stress). An FMA counts 2 flops, a divide or sqrt 1 (it costs far more cycles:
 // see the README, Benchmarks). Bytes are the compulsory traffic with perfect reuse of gathered
 // neighbour values (each source value read from memory once per kernel), writes counted once (no
@@ -78,8 +78,8 @@
 
 #include "tsph/backend.hpp"
 #include "tsph/initial_state.hpp"
-#include "tsph/scene.hpp"
 #include "tsph/run.hpp"
+#include "tsph/scene.hpp"
 #include "tsph/solver.hpp"
 #ifdef TSPH_BENCH_REFERENCE
 #include "reference/reference_solver.hpp"
@@ -365,7 +365,9 @@ void bench(benchmark::State& state, long n, Phase phase, const Knobs& knobs = Kn
     Kokkos::fence();
     const auto t0 = std::chrono::steady_clock::now();
     switch (phase) {
-      case Phase::Full: tsph::advance(st); break;
+      case Phase::Full:
+        tsph::advance(st);
+        break;
       case Phase::Prescribed:
         st.boundary.update(st.exec, t + 0.5 * st.dt, t + st.dt);
         t += st.dt;
@@ -382,7 +384,9 @@ void bench(benchmark::State& state, long n, Phase phase, const Knobs& knobs = Kn
       case Phase::Weights:
         tsph::update_weights(st);
         break;
-      case Phase::CheckFinite: tsph::check_finite(st); break;
+      case Phase::CheckFinite:
+        tsph::check_finite(st);
+        break;
       case Phase::Relax:
         tsph::relax_positions(st);
         break;

@@ -180,8 +180,8 @@ DiskRun spin(const std::vector<std::string>& ov, Edge edge, long steps, int ever
       if (n % every == 0) {
         const auto [k, e] = solver.energy();
         const auto h = host_state_of_set(solver.real());
-        const DiskSample d = disk_sample(h, solver.time(), init.x, init.y, exact, 0, 0,
-                                         scene.spacing(), k, e);
+        const DiskSample d =
+            disk_sample(h, solver.time(), init.x, init.y, exact, 0, 0, scene.spacing(), k, e);
         run.non_affine.push_back(
             non_affine_disorder(h, init.x, init.y, neighbours, scene.spacing()));
         if (n == 0) {

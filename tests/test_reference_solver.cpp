@@ -521,7 +521,7 @@ TEST(ReferenceMoving2D, MovingJaumannRunConservesMass) {
   EXPECT_EQ(m0, m1);                        // masses are fixed
   EXPECT_NEAR(rho_vol, m0, 1e-14 * m0);     // ρ = m/Ω
   EXPECT_NEAR(vol, cells, 1e-14 * cells);   // real volumes tile the current cells
-  EXPECT_GT(umax, 0.1 * s.spacing());   // the particles did move
+  EXPECT_GT(umax, 0.1 * s.spacing());       // the particles did move
   EXPECT_LT(xerr, 1e-14);                   // x = x0 + u
   EXPECT_NE(vol, 1.0);                      // the volume was recomputed
 }

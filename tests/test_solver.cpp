@@ -264,6 +264,17 @@ TEST(ReferenceVsParallel, Bar1DFixed) { compare_with_reference<1, E<false, false
 TEST(ReferenceVsParallel, Bar1DMoving) { compare_with_reference<1, E<true, false>>(bar_scene(tsph::FiChoice::LinearExact)); }
 TEST(ReferenceVsParallel, Bar1DPaperFi) { compare_with_reference<1, E<true, false>>(bar_scene(tsph::FiChoice::Paper)); }
 TEST(ReferenceVsParallel, Plate2DFixed) { compare_with_reference<2, E<false, false>>(plate_scene(tsph::FiChoice::LinearExact)); }
+/// The disk with a wall for its rim (velocity = { normal = v }): v·n ramped in, σ_nt = 0.5.
+Scene wall_disk() {
+  Scene s = disk_scene();
+  auto& t = s.boundaries[0].turning;
+  t.stress_nn = TimeFunction{};
+  t.wall = true;
+  t.velocity_n.kind = TimeFunction::Kind::Table;
+  t.velocity_n.table = {{0.0, 0.0}, {30 * s.time.dt, 0.3}};
+  return s;
+}
+
 TEST(ReferenceVsParallel, DiskOutwardEdgeFixed) { compare_with_reference<2, E<false, false>>(disk_scene()); }
 TEST(ReferenceVsParallel, DiskOutwardEdgeMovingJaumann) { compare_with_reference<2, E<true, true>>(disk_scene()); }
 Scene midpoint(Scene s) {
@@ -289,6 +300,12 @@ Scene relaxed(Scene s) {
 }
 TEST(ReferenceVsParallel, Plate2DMovingJaumannRelaxed) { compare_with_reference<2, E<true, true>>(relaxed(plate_scene(tsph::FiChoice::LinearExact))); }
 TEST(ReferenceVsParallel, DiskOutwardEdgeMovingJaumannMidpointFieldAdvectionRelaxed) { compare_with_reference<2, E<true, true>>(relaxed(field_advection(midpoint(disk_scene())))); }
+
+TEST(ReferenceVsParallel, DiskWallFixed) { compare_with_reference<2, E<false, false>>(wall_disk()); }
+TEST(ReferenceVsParallel, DiskWallMovingJaumann) { compare_with_reference<2, E<true, true>>(wall_disk()); }
+TEST(ReferenceVsParallel, DiskWallMovingJaumannMidpointFieldAdvection) {
+  compare_with_reference<2, E<true, true>>(field_advection(midpoint(wall_disk())));
+}
 TEST(ReferenceVsParallel, Bar1DMovingRelaxed) { compare_with_reference<1, E<true, false>>(relaxed(bar_scene(tsph::FiChoice::LinearExact))); }
 
 /// The relaxed runs above differ from the unrelaxed ones by far more than the 1e-12 of the
@@ -319,9 +336,9 @@ TEST(PositionRelaxation, ChangesTheRunFarAboveTheComparisonsTolerance) {
 
 /// The jittered plate clamped on its left side, its other three sides traction_normal = "outward"
 /// edges with a ramped σ_nn: at the clamp's two corners the edge's normal is its own, from its
-/// neighbour on the edge (initial_state/combinations.cpp), at the far corners the bisector. The reference finds
-/// the corners on its own; with the engine's rule removed both comparisons fail (checked: at the
-/// particle next to a clamped corner).
+/// neighbour on the edge (initial_state/combinations.cpp), at the far corners the bisector. The
+/// reference finds the corners on its own; with the engine's rule removed both comparisons fail
+/// (checked: at the particle next to a clamped corner).
 Scene clamped_plate_outward() {
   Scene s = plate_scene(tsph::FiChoice::LinearExact);
   auto left = group("left", tsph::Selector::Kind::LineX, 0.0);
@@ -512,9 +529,10 @@ TEST(LoopStrategies, UnsupportedCombinationsAreRefused) {
   cracked.cracks = {c};
   const auto cinit = tsph::build_initial_state(cracked);
   EXPECT_NO_THROW(S(cracked, cinit, scene.time.dt));
-  EXPECT_THROW(tsph::make_state<S::State>(cracked, cinit, scene.time.dt, Kokkos::Serial(),
-                                          {tsph::PairStrategy::Recomputed, tsph::LoopPolicy::Range}),
-               std::invalid_argument);
+  EXPECT_THROW(
+      tsph::make_state<S::State>(cracked, cinit, scene.time.dt, Kokkos::Serial(),
+                                 {tsph::PairStrategy::Recomputed, tsph::LoopPolicy::Range}),
+      std::invalid_argument);
 }
 
 // A run in another particle order is the same run renumbered (to round-off: the neighbour sums

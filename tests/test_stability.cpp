@@ -526,7 +526,8 @@ TEST(OpenEdges, StripWithOpenEdgesIsStoppedByTheStrainGuard) {
   // Failure shown, and caught: the strip with open top and bottom, allowed. The unstable mode
   // grows at the edges next to the driven one, so the boundaries' unsigned work grows with it and
   // the runaway-energy bound (10 × (E(0) + ∫|P| dt)) has not tripped when the strain guard
-  // (engine/src/run/strain_guard.hpp, 100 %) stops it (the message says "runaway strain", not "runaway energy").
+  // (engine/src/run/strain_guard.hpp, 100 %) stops it (the message says "runaway strain", not
+  // "runaway energy").
   for (const char* kappa : {"2.4", "1.4"}) {
     tsph::Scene s = open_strip({std::string("kernel.support_ratio=") + kappa});
     s.allow_open_edges = true;

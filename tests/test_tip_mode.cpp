@@ -278,67 +278,6 @@ TEST(TipMode, StressIncrementFilterHoldsTheModeBelowFivePercent) {
   EXPECT_LT(dk, 0.05) << "the singular profile is being filtered, not only its change";
 }
 
-// The filter on both fields behind the tip only (side = "behind": (x − tip)·ahead < −Δx/4, so
-// neither the tip's column nor the ligament, where the K fit reads the singular profile).
-const std::vector<std::string> BEHIND = {"tip_filter.radius_spacings=3", "tip_filter.fields=\"both\"",
-                                         "tip_filter.side=\"behind\"", "tip_filter.strength=0.75"};
-
-TEST(TipMode, BehindTheTipFilterIsPlannedBehindOnly) {
-  // Reference positions on a 0.1 m lattice around a tip at (5, 0) looking along +x, R = 0.3 m.
-  std::vector<double> x, y;
-  for (int i = -5; i <= 5; ++i)
-    for (int j = 0; j <= 5; ++j) {
-      x.push_back(5 + 0.1 * i);
-      y.push_back(0.1 * j);
-    }
-  using F = tsph::TipFilter<2, double, Kokkos::HostSpace>;
-  const auto none = [](int) { return 0; };
-  const std::vector<std::array<double, 2>> tip{{5.0, 0.0}}, ahead{{1.0, 0.0}};
-  const F all = F::plan(tip, {}, 0.025, 0.3, 1.0, 1, true, true, false, x, y, 1, none);
-  const F behind = F::plan(tip, ahead, 0.025, 0.3, 1.0, 1, true, true, false, x, y, 1, none);
-  int all_behind = 0, all_not_behind = 0;
-  for (std::size_t k = 0; k < all.target.extent(0); ++k)
-    (x[std::size_t(all.target(k))] < 5 - 0.025 ? all_behind : all_not_behind) += 1;
-  EXPECT_GT(all_not_behind, 0);
-  EXPECT_EQ(int(behind.target.extent(0)), all_behind);
-  for (std::size_t k = 0; k < behind.target.extent(0); ++k) {
-    const std::size_t i = std::size_t(behind.target(k));
-    EXPECT_LT(x[i], 5 - 0.025) << "particle " << i << " is not behind the tip";
-    EXPECT_LT(std::hypot(x[i] - 5, y[i]), 0.3);
-  }
-}
-
-TEST(TipMode, BehindTheTipFilterFlattersTheFitAndDoesNotConverge) {
-  // The tip-mode target's numbers are met at the scene's spacing, but not by a treatment of the
-  // mode: the near-tip fit's singular term, which normalises tip_alt_stress, is pushed far above
-  // the one K_J gives, and over K_J's the mode grows under refinement while the untreated one does
-  // not. Measured (0.05 m → 0.025 m): alternating σ_yy at 10 t_c over the fit 0.0281 → 0.0353,
-  // over K_J 0.0494 → 0.0859 (untreated 0.1084 → 0.1060); K change on [1.5, 3] t_c 0.98 %, 0.73 %.
-  // At 0.0125 m (`./tsph study tip_mode`): over K_J 0.208 and the amplitude 9.4 σ0 against the
-  // untreated 4.5 σ0, the fit's σ_near 225 σ0 against 30 untreated.
-  double over_kj[2], untreated_kj[2];
-  for (int k = 0; k < 2; ++k) {
-    const std::string count = k == 0 ? "[201, 41]" : "[401, 81]";
-    const CrackRun base = run_crack({"particles.count=" + count});
-    std::vector<std::string> sets = BEHIND;
-    sets.push_back("particles.count=" + count);
-    const CrackRun b = run_crack(sets);
-    const double dk = max_change(b, base, &CrackRun::k);
-    over_kj[k] = b.at(b.alt_stress_kj, 10);
-    untreated_kj[k] = base.at(base.alt_stress_kj, 10);
-    std::printf("behind the tip, %s: alt stress at 3 / 10 t_c %.4f / %.4f, over K_J %.4f / %.4f "
-                "(untreated %.4f / %.4f); K change %.2f %%\n",
-                count.c_str(), b.at(b.alt_stress, 3), b.at(b.alt_stress, 10),
-                b.at(b.alt_stress_kj, 3), over_kj[k], base.at(base.alt_stress, 10),
-                untreated_kj[k], 100 * dk);
-    // The fit's σ_near overshoots K_J's: the fit-normalised figure flatters the treatment.
-    EXPECT_GT(over_kj[k], 1.5 * b.at(b.alt_stress, 10));
-    EXPECT_LT(base.at(base.alt_stress_kj, 10), base.at(base.alt_stress, 10));
-  }
-  EXPECT_GT(over_kj[1], 1.3 * over_kj[0]) << "the mode over K_J no longer grows under refinement";
-  EXPECT_LT(untreated_kj[1], 1.1 * untreated_kj[0]);
-}
-
 // Issue 6's target, met under refinement: [tip_faces] + the stress-increment filter at an eighth
 // of the scene's spacing, 0.00625 m (1601 × 321 particles; ctest unit_tip_mode_fine, label
 // "long", about 6 min on 2 cores). ΔK on [1.5, 3] t_c falls about as Δx (3.25 / 2.35 / 1.04 %
@@ -556,33 +495,6 @@ TEST(TipMode, SceneKeysAreChecked) {
       ADD_FAILURE() << bad << " was accepted";
     } catch (const tsph::SceneError& e) {
       EXPECT_EQ(e.key, key) << bad << ": " << e.what();
-    }
-  }
-  EXPECT_FALSE(s.tip_filter.behind_only);  // side = "all"
-  const auto half = tsph::load_scene(path, {"tip_filter.side=\"behind\""});
-  ASSERT_TRUE(half.tip_filter.behind_only);
-  ASSERT_EQ(half.tip_filter.ahead.size(), 1u);  // [sif] ahead
-  EXPECT_EQ(half.tip_filter.ahead[0][0], 1.0);
-  const auto f = tsph::load_scene(scene_path("crack_model_f_10tc"),
-                                  {"tip_filter.side=\"behind\""});  // from mouth → tip
-  ASSERT_EQ(f.tip_filter.ahead.size(), f.tip_filter.tips.size());
-  EXPECT_EQ(f.tip_filter.ahead[0][0], 1.0);
-  EXPECT_EQ(f.tip_filter.ahead[0][1], 0.0);
-  const auto named = tsph::load_scene(
-      path, {"tip_filter.side=\"behind\"", "tip_filter.tip_m=[5.0, 0.0]", "tip_filter.ahead=[0.0, -1.0]"});
-  ASSERT_EQ(named.tip_filter.ahead.size(), 1u);
-  EXPECT_EQ(named.tip_filter.ahead[0][1], -1.0);
-  for (const auto& [bad, key] : std::vector<std::pair<std::vector<std::string>, std::string>>{
-           {{"tip_filter.side=\"ahead\""}, "tip_filter.side"},
-           {{"tip_filter.ahead=[1.0, 0.0]"}, "tip_filter.ahead"},  // side = "all"
-           {{"tip_filter.side=\"behind\"", "tip_filter.ahead=[1.0, 0.0]"}, "tip_filter.ahead"},
-           {{"tip_filter.side=\"behind\"", "tip_filter.tip_m=[5.0, 0.0]",
-             "tip_filter.ahead=[2.0, 0.0]"}, "tip_filter.ahead"}}) {
-    try {
-      tsph::load_scene(path, bad);
-      ADD_FAILURE() << bad.back() << " was accepted";
-    } catch (const tsph::SceneError& e) {
-      EXPECT_EQ(e.key, key) << bad.back() << ": " << e.what();
     }
   }
   EXPECT_FALSE(s.tip_filter.stress_increment);

@@ -17,7 +17,7 @@ the tip treatments named in RUNS (filters, [tip_faces]), and from their own outp
 - [tip_faces] + the stress-increment filter over its order and radius (SCAN_ORDERS,
   SCAN_ORDER_RADII) → tip_mode_order_scan.csv and a printed table;
 - the mode under refinement (REFINE: 0.05, 0.025, 0.0125, 0.00625 m; untreated, filtered, tip
-  faces, tip faces + stress-increment filter, the filter behind the tip; FINEST_RUNS at
+  faces, tip faces + stress-increment filter; FINEST_RUNS at
   0.00625 m) → tip_mode_refinement.csv and a second printed table.
 Needs /usr/bin/python3 with numpy, matplotlib and VTK (python3-vtk9).
 """
@@ -48,8 +48,6 @@ FACES_INCREMENT = ["tip_faces.ahead=[1.0, 0.0]", "tip_filter.radius_spacings=3",
 # The same filter of order 16 (tip_filter.order: f − α(−D)^8 f) over R = 8Δx.
 HIGH_ORDER = ["tip_faces.ahead=[1.0, 0.0]", "tip_filter.radius_spacings=8",
               'tip_filter.fields="both"', "tip_filter.stress_increment=true", "tip_filter.order=16"]
-# The filter on both fields (the stress itself) behind the tip only (side = "behind").
-BEHIND = ["tip_filter.radius_spacings=3", 'tip_filter.fields="both"', 'tip_filter.side="behind"']
 RUNS = {
     "untreated": [],
     "velocity filter R=3Δx": ["tip_filter.radius_spacings=3"],
@@ -60,19 +58,16 @@ RUNS = {
     "tip faces + velocity filter R=3Δx": ["tip_faces.ahead=[1.0, 0.0]", "tip_filter.radius_spacings=3"],
     "tip faces + velocity and stress-increment filter R=3Δx": FACES_INCREMENT,
     "tip faces + the same filter of order 16, R=8Δx": HIGH_ORDER,
-    "velocity+stress filter behind the tip R=3Δx": BEHIND,
 }
 # Refinement: the scene at 0.05, 0.025, 0.0125 and 0.00625 m (FINEST: three runs), untreated, with the R = 3Δx velocity filter
 # (its radius is in spacings, the mode's fit windows too), with [tip_faces], with [tip_faces]
-# + the stress-increment filter and with the filter behind the tip at strength 0.75 →
+# + the stress-increment filter →
 # tip_mode_refinement.csv (ΔK against the untreated run at the same spacing).
 REFINE = {0.05: "[201, 41]", 0.025: "[401, 81]", 0.0125: "[801, 161]", 0.00625: "[1601, 321]"}
 REFINE_RUNS = {"untreated": [], "velocity filter R=3Δx": ["tip_filter.radius_spacings=3"],
                "tip faces": ["tip_faces.ahead=[1.0, 0.0]"],
                "tip faces + velocity and stress-increment filter R=3Δx": FACES_INCREMENT,
-               "tip faces + the same filter of order 16, R=8Δx": HIGH_ORDER,
-               "velocity+stress filter behind the tip R=3Δx, strength 0.75":
-                   BEHIND + ["tip_filter.strength=0.75"]}
+               "tip faces + the same filter of order 16, R=8Δx": HIGH_ORDER}
 # At 0.00625 m (514k particles, about 5 min a run) only these (the untreated run first).
 FINEST, FINEST_RUNS = 0.00625, ("untreated", "tip faces",
                                 "tip faces + velocity and stress-increment filter R=3Δx",

@@ -4,9 +4,9 @@
 //
 // - ClassicSph: single-set SPH, the symmetric momentum equation
 //     dv_I/dt = Σ_J m_J (σ_I/ρ_I² + σ_J/ρ_J²)·∇_I W_IJ
-//   with the uncorrected cubic spline (kernels/tsph/kernels/cubic_spline.hpp, R = κΔx as in the engine),
-//   L_I = Σ_J (m_J/ρ_J)(v_J − v_I) ⊗ ∇_I W_IJ, dσ/dt = De:d − S (Jaumann if the scene asks),
-//   dρ/dt = −ρ tr L. Tensile-unstable (Swegle et al. 1995) when σ W'' > 0 at the neighbour
+//   with the uncorrected cubic spline (kernels/tsph/kernels/cubic_spline.hpp, R = κΔx as in the
+//   engine), L_I = Σ_J (m_J/ρ_J)(v_J − v_I) ⊗ ∇_I W_IJ, dσ/dt = De:d − S (Jaumann if the scene
+//   asks), dρ/dt = −ρ tr L. Tensile-unstable (Swegle et al. 1995) when σ W'' > 0 at the neighbour
 //   distance: with κ = 2.4 (h = 1.2Δx) W'' > 0 at r = Δx, so in tension. Time integration:
 //   leapfrog, kick–drift–kick: v^{n+½} = vⁿ + ½Δt aⁿ; x^{n+1} = xⁿ + Δt v^{n+½};
 //   σ^{n+1}, ρ^{n+1} from L(v^{n+½}) on the neighbour list at xⁿ; a^{n+1} at x^{n+1};
@@ -16,9 +16,9 @@
 // - CollocatedTsph: the Taylor two-step update of docs/method.md §4 with the virtual set equal to
 // the
 //   real set: step 1 real → real at t^{n+½}, step 2 (half-step fields) → real at t^{n+1}, both
-//   with the corrected gradient (kernels/tsph/kernels/corrected_operators.hpp) and f_I = the particle's
-//   own value (exactly linear-exact: the target is a source). Volumes follow dΩ/dt = Ω tr d
-//   (there are no cells), masses fixed, ρ = m/Ω; positions as the engine (docs/method.md §6).
+//   with the corrected gradient (kernels/tsph/kernels/corrected_operators.hpp) and f_I = the
+//   particle's own value (exactly linear-exact: the target is a source). Volumes follow dΩ/dt = Ω
+//   tr d (there are no cells), masses fixed, ρ = m/Ω; positions as the engine (docs/method.md §6).
 //
 // Both take the prescribed components (velocity and stress) of the initial state's boundary
 // combinations, overwriting them after each stage; traction edges (§5.4) and cracks are not
@@ -36,15 +36,15 @@
 #include <vector>
 
 #include "tsph/cell_list.hpp"
+#include "tsph/initial_state.hpp"
 #include "tsph/kernels/corrected_operators.hpp"
 #include "tsph/kernels/cubic_spline.hpp"
 #include "tsph/kernels/elasticity.hpp"
-#include "tsph/initial_state.hpp"
+#include "tsph/kernels/taylor_step.hpp"
+#include "tsph/kernels/voigt.hpp"
 #include "tsph/pair_weights.hpp"
 #include "tsph/scene.hpp"
 #include "tsph/solver.hpp"
-#include "tsph/kernels/taylor_step.hpp"
-#include "tsph/kernels/voigt.hpp"
 
 namespace tsph::baseline {
 

@@ -176,9 +176,9 @@ int main(int argc, char** argv) {
       std::cout << scene_path << ": ok\n";
       return 0;
     }
-    const auto mode = resuming    ? tsph::RunFolder::Mode::Resume
+    const auto mode = resuming      ? tsph::RunFolder::Mode::Resume
                       : a.overwrite ? tsph::RunFolder::Mode::Overwrite
-                                  : tsph::RunFolder::Mode::Fresh;
+                                    : tsph::RunFolder::Mode::Fresh;
     options.before_writing = [&]() {
       folder = std::make_unique<tsph::RunFolder>(options.out_dir, mode);
     };

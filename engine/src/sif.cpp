@@ -41,7 +41,7 @@ SifSampler::Tip SifSampler::plan_stress_fit(const Scene& scene, const InitialSta
   tip.tol = o.tol >= 0 ? o.tol : 0.25 * scene.spacing();
   const double tol = tip.tol, ax = o.ahead[0], ay = o.ahead[1];
   auto& behind = tip.behind;
-  std::vector<std::pair<double, int>> ligament;         // (r, particle)
+  std::vector<std::pair<double, int>> ligament;  // (r, particle)
   double side_sum = 0;
   const double ux = -ay, uy = ax;  // normal n: ahead turned +90°
   for (std::size_t i = 0; i < init.size(); ++i) {
@@ -187,7 +187,6 @@ SifSample SifSampler::evaluate(const std::vector<double>& rows, int stride, doub
   s.tip_alt_stress_kj = near_j > 0 ? alt_amplitude / near_j : 0.0;
   return s;
 }
-
 
 // Least-squares line K_app(r) = K + b r.
 void SifSampler::fit_stress(const Fields& value, SifSample& s) const {

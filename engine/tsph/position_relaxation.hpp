@@ -1,8 +1,8 @@
 #pragma once
 // Position relaxation (scene key time.position_relaxation = α; not part of docs/method.md): after
 // step 2 has moved the real particles, one damped Jacobi sweep removes the fraction α of their
-// non-affine displacement over the cells (kernels/tsph/kernels/position_relaxation_kernel.hpp has the
-// formula). Why: with moving particles the particles are advanced by a velocity value while the
+// non-affine displacement over the cells (kernels/tsph/kernels/position_relaxation_kernel.hpp has
+// the formula). Why: with moving particles the particles are advanced by a velocity value while the
 // stress integrates a velocity gradient; the two differ on the velocity's particle-scale rough
 // part, so the arrangement drifts by a little each step that no strain records and no force
 // resists (docs/results/stability/disk_rings.md). The sweep leaves an affine motion unchanged (and

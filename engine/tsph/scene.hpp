@@ -187,8 +187,6 @@ struct TipFilterOptions {
   int order = 2;                  // 2m: f ← f − α(−D)^m f, D = F − I (tip_filter.hpp)
   bool velocity = true, stress = false;
   bool stress_increment = false;  // filter the stress's change over each step (every = 1)
-  bool behind_only = false;       // side = "behind": only particles behind the tip
-  std::vector<std::array<double, 2>> ahead;  // behind_only: per tip, into the ligament; else empty
 };
 
 /// The crack faces reaching the tip in step 1 (docs/method.md §9); see the doc comment above.

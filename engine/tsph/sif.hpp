@@ -88,7 +88,9 @@ class SifSampler {
   struct Fields {  // the gathered rows: particle k, field f
     const std::vector<double>& rows;
     int stride;
-    double operator()(std::size_t k, int f) const { return rows[k * std::size_t(stride) + std::size_t(f)]; }
+    double operator()(std::size_t k, int f) const {
+      return rows[k * std::size_t(stride) + std::size_t(f)];
+    }
   };
   struct Tip {  // what the plans share
     double tol = 0;

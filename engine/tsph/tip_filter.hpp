@@ -66,12 +66,9 @@ struct TipFilter {
 
   /// Plans the filter from the reference positions: `keep_bits(i)` is the mask of the fields of
   /// real particle i that a boundary prescribes (bit d: velocity d; bit Dim + c: stress c).
-  /// With `ahead` (one unit vector per tip; empty: every side) a tip filters only the particles
-  /// behind it, (x − tip)·ahead < −behind_tol.
   template <class KeepBits>
-  static TipFilter plan(const std::vector<std::array<double, 2>>& tips,
-                        const std::vector<std::array<double, 2>>& ahead, double behind_tol,
-                        double radius, double strength, int every, bool velocity, bool stress,
+  static TipFilter plan(const std::vector<std::array<double, 2>>& tips, double radius,
+                        double strength, int every, bool velocity, bool stress,
                         bool stress_increment, const std::vector<double>& x,
                         const std::vector<double>& y, std::size_t n_cells,
                         const KeepBits& keep_bits) {
@@ -82,9 +79,6 @@ struct TipFilter {
       double best = 0;
       for (std::size_t k = 0; k < tips.size(); ++k) {
         const auto& t = tips[k];
-        if (!ahead.empty() &&
-            !((x[i] - t[0]) * ahead[k][0] + (y[i] - t[1]) * ahead[k][1] < -behind_tol))
-          continue;
         const double w = tip_filter_weight(std::hypot(x[i] - t[0], y[i] - t[1]), radius, strength);
         best = w > best ? w : best;
       }

@@ -21,7 +21,9 @@
 //   the neighbour on that side); its frame Q = [n t] at tⁿ, t^{n+½}, t^{n+1} from the neighbours at
 //   x + τv (τ = 0, Δt/2, Δt; all 0 with fixed particles); §5.2: σ̄' = Qᵀσ̄Q at t^{n+½} with σ'_nn,
 //   σ'_nt replaced; §5.4: σ_tt^{n+1} = (Qⁿᵀσⁿ Qⁿ)_tt + ν̄(σ_nn^{n+1} − (Qⁿᵀσⁿ Qⁿ)_nn) + Δt Ē t·L·t,
-//   σ^{n+1} = Q^{n+1} [σ_nn σ_nt; σ_nt σ_tt] Q^{n+1}ᵀ.
+//   σ^{n+1} = Q^{n+1} [σ_nn σ_nt; σ_nt σ_tt] Q^{n+1}ᵀ. A wall (velocity = { normal = v }) keeps
+//   σ_nn and σ_tt and prescribes σ_nt and v·n instead, at t^{n+½} in Q^{n+½} and at t^{n+1} (no
+//   constrained law) in Q^{n+1}; v ← v + (v_n − v·n) n.
 // - 1D: prescriptions of velocity_y, stress_yy, stress_xy are ignored (they have no slot).
 // - time.step2_geometry = "midpoint" (moving particles only): step 2's L and stress gradients are
 //   mapped to the positions at t^{n+½}, L ← L F⁻¹, ∇σ_c ← F⁻ᵀ ∇σ_c, F = I + ½Δt L.
@@ -77,6 +79,13 @@ Eigen::Matrix3d elastic_matrix(const Material& m) {
 }
 
 // Voigt (xx, yy, xy) <-> symmetric 2×2.
+/// v ← v + (v_n − v·n) n: the normal component prescribed (a wall), the tangential one kept.
+void set_normal_velocity(const Vec& n, double vn, std::array<double, 2>& v) {
+  const double dv = vn - (v[0] * n(0) + v[1] * n(1));
+  v[0] += dv * n(0);
+  v[1] += dv * n(1);
+}
+
 Mat tensor(const std::array<double, 3>& s) {
   Mat m;
   m << s[0], s[2], s[2], s[1];
@@ -438,9 +447,9 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
       if (axis >= 0) pre[i].traction_axes.push_back(axis);
       if (grp.outward) {
         const BoundaryGroup* o = pre[i].outward;
-        if (o && !(o->turning.stress_nn == grp.turning.stress_nn && o->turning.stress_nt == grp.turning.stress_nt))
+        if (o && !(o->turning == grp.turning))
           throw std::runtime_error("reference: particle " + std::to_string(i) +
-                                   " gets two different outward tractions");
+                                   " gets two different outward edges");
         pre[i].outward = &grp;
       }
     }
@@ -591,14 +600,16 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
       for (int c = 0; c < (dim == 1 ? 1 : 3); ++c)
         sb[c] = value(op, [&](int K) { return sv[K][c]; });
       impose(dim, pre[i], t_half, vb, sb);
-      vfield[i] = vb;
       if (pre[i].outward) {
+        const TurningFrame& tf = pre[i].outward->turning;
         const Mat& Q = frame[i][1];
         Mat local = Q.transpose() * tensor(sb) * Q;
-        local(0, 0) = pre[i].outward->turning.stress_nn(t_half);
-        local(0, 1) = local(1, 0) = pre[i].outward->turning.stress_nt(t_half);
+        if (!tf.wall) local(0, 0) = tf.stress_nn(t_half);  // a wall keeps σ_nn
+        local(0, 1) = local(1, 0) = tf.stress_nt(t_half);
         sb = voigt(Q * local * Q.transpose());
+        if (tf.wall) set_normal_velocity(Q.col(0), tf.velocity_n(t_half), vb);
       }
+      vfield[i] = vb;
       Mat L;
       Vec div;
       kinematics(dim, op, vv, sv, vb, sb, L, div);
@@ -634,7 +645,15 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
         snew[i][t_ax] = st.sigma[i][t_ax] + nu_bar * (snn_new - st.sigma[i][n_ax]) +
                         dt * E_bar * L(t_ax, t_ax);
       }
-      if (pre[i].outward) {
+      if (pre[i].outward && pre[i].outward->turning.wall) {
+        // A wall: σ_nt and v·n prescribed in the frame at t^{n+1}; σ_nn, σ_tt the step's own.
+        const TurningFrame& tf = pre[i].outward->turning;
+        const Mat& Q = frame[i][2];
+        Mat local = Q.transpose() * tensor(snew[i]) * Q;
+        local(0, 1) = local(1, 0) = tf.stress_nt(t_new);
+        snew[i] = voigt(Q * local * Q.transpose());
+        set_normal_velocity(Q.col(0), tf.velocity_n(t_new), vnew[i]);
+      } else if (pre[i].outward) {
         const Mat old = frame[i][0].transpose() * tensor(st.sigma[i]) * frame[i][0];
         const Vec t_half_dir = frame[i][1].col(1);
         const double snn = pre[i].outward->turning.stress_nn(t_new);

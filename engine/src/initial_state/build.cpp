@@ -30,7 +30,8 @@ InitialState build_initial_state(const Scene& scene) {
     for (const auto& cell : s.mesh.cells)
       for (int q = 0; q <= s.dim - 1 + (s.dim == 2); ++q) {
         const int a = cell[q], b = cell[(q + 1) % (s.dim + 1)];
-        s.shortest_spacing = std::min(s.shortest_spacing, std::hypot(s.x[a] - s.x[b], s.y[a] - s.y[b]));
+        s.shortest_spacing =
+            std::min(s.shortest_spacing, std::hypot(s.x[a] - s.x[b], s.y[a] - s.y[b]));
       }
   }
   if (s.mesh.cells.empty())
@@ -58,8 +59,7 @@ InitialState build_initial_state(const Scene& scene) {
   check_tip_filter(scene, s);
   // The order in memory (scene.hpp particles.order): the cell list's cell, R = κ Δx_min.
   if (scene.particles.order != ParticleOrder::Layout)
-    reorder_particles(s, scene.particles.order, scene.support_radius(),
-                      scene.particles.seed);
+    reorder_particles(s, scene.particles.order, scene.support_radius(), scene.particles.seed);
   if (!scene.allow_open_edges) check_edges_held(scene, s);  // after the reordering: output indices
   check_probes_on_body(scene, s);
   return s;

@@ -95,9 +95,10 @@ void check_edges_held(const Scene& scene, const InitialState& s) {
     return c >= 0 ? s.combinations[std::size_t(c)].mask : 0;
   };
   const auto facets = boundary_facets(s.mesh);  // 1D: (end, other end, -1); 2D: (a, b, c), a → b
-  if (s.dim == 1) {  // the two ends of the line: v or σ
+  if (s.dim == 1) {                             // the two ends of the line: v or σ
     for (const auto& f : facets)
-      if (const int p = f[0]; !(mask_of(p) & (bit(Component::VelocityX) | bit(Component::StressXX))))
+      if (const int p = f[0];
+          !(mask_of(p) & (bit(Component::VelocityX) | bit(Component::StressXX))))
         throw SceneError(
             scene.file, scene.line_of("boundary"), "boundary",
             "the end particle " + std::to_string(p) +
@@ -128,20 +129,26 @@ void check_edges_held(const Scene& scene, const InitialState& s) {
       std::string missing;
       const double axis_tol = 1e-6;
       if (std::abs(ny) < axis_tol) {  // normal ±x
-        if (!vx && !sxx) missing = "neither velocity_x nor stress_xx (across the edge)";
-        else if (!vy && !sxy) missing = "neither velocity_y nor stress_xy (along the edge)";
+        if (!vx && !sxx)
+          missing = "neither velocity_x nor stress_xx (across the edge)";
+        else if (!vy && !sxy)
+          missing = "neither velocity_y nor stress_xy (along the edge)";
       } else if (std::abs(nx) < axis_tol) {  // normal ±y
-        if (!vy && !syy) missing = "neither velocity_y nor stress_yy (across the edge)";
-        else if (!vx && !sxy) missing = "neither velocity_x nor stress_xy (along the edge)";
+        if (!vy && !syy)
+          missing = "neither velocity_y nor stress_yy (across the edge)";
+        else if (!vx && !sxy)
+          missing = "neither velocity_x nor stress_xy (along the edge)";
       } else {
-        missing = "an inclined edge held neither by traction_normal = \"outward\" nor by both "
-                  "velocities nor by all three stresses";
+        missing =
+            "an inclined edge held neither by traction_normal = \"outward\" nor by both "
+            "velocities nor by all three stresses";
       }
       if (missing.empty()) continue;
       char where[160];
-      std::snprintf(where, sizeof where, "real particle %d at (%g, %g), on an edge of outward "
-                    "normal (%.3g, %.3g), has ", p, s.x[std::size_t(p)], s.y[std::size_t(p)],
-                    nx, ny);
+      std::snprintf(where, sizeof where,
+                    "real particle %d at (%g, %g), on an edge of outward "
+                    "normal (%.3g, %.3g), has ",
+                    p, s.x[std::size_t(p)], s.y[std::size_t(p)], nx, ny);
       throw SceneError(
           scene.file, 0, "boundary",
           std::string(where) + missing +

@@ -43,8 +43,8 @@ BoundaryCombination combine(const Scene& scene, const std::vector<BoundaryGroup>
           throw SceneError(
               scene.file, scene.line_of("boundary." + grp.name), "boundary." + grp.name,
               std::string("prescribes ") + component_key(comp) + " differently from group \"" +
-                  groups_all[owner[k]].name + "\" at the particle (" + std::to_string(x) +
-                  ", " + std::to_string(y) + ")");
+                  groups_all[owner[k]].name + "\" at the particle (" + std::to_string(x) + ", " +
+                  std::to_string(y) + ")");
         continue;
       }
       bc.mask |= 1 << k;
@@ -52,13 +52,11 @@ BoundaryCombination combine(const Scene& scene, const std::vector<BoundaryGroup>
       owner[k] = g;
     }
     if (grp.outward) {
-      if (outward_owner >= 0 &&
-          !(bc.turning == grp.turning))
-        throw SceneError(
-            scene.file, scene.line_of("boundary." + grp.name), "boundary." + grp.name,
-            "prescribes stress_nn, stress_nt or velocity differently from group \"" +
-                groups_all[outward_owner].name + "\" at the particle (" +
-                std::to_string(x) + ", " + std::to_string(y) + ")");
+      if (outward_owner >= 0 && !(bc.turning == grp.turning))
+        throw SceneError(scene.file, scene.line_of("boundary." + grp.name), "boundary." + grp.name,
+                         "prescribes stress_nn, stress_nt or velocity differently from group \"" +
+                             groups_all[outward_owner].name + "\" at the particle (" +
+                             std::to_string(x) + ", " + std::to_string(y) + ")");
       outward_owner = g;
       bc.turning = grp.turning;
     } else if (grp.traction) {
@@ -68,8 +66,8 @@ BoundaryCombination combine(const Scene& scene, const std::vector<BoundaryGroup>
   }
   if (outward_owner >= 0) {
     // The (n, t) frame turns, so no x/y stress component can be held with it.
-    const int stress_bits = (1 << int(Component::StressXX)) |
-                            (1 << int(Component::StressYY)) | (1 << int(Component::StressXY));
+    const int stress_bits = (1 << int(Component::StressXX)) | (1 << int(Component::StressYY)) |
+                            (1 << int(Component::StressXY));
     if (bc.traction_axis != -1 || (bc.mask & stress_bits))
       throw SceneError(scene.file, scene.line_of("boundary." + groups_all[outward_owner].name),
                        "boundary." + groups_all[outward_owner].name,

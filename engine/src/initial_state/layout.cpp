@@ -93,7 +93,8 @@ void boundary_neighbours(const Mesh& mesh, std::size_t n, std::vector<int>& prev
 std::pair<int, double> nearest_particle(const InitialState& init, std::array<double, 2> point) {
   std::pair<int, double> best{-1, std::numeric_limits<double>::infinity()};
   for (std::size_t i = 0; i < init.size(); ++i) {
-    const double d = std::hypot(init.x[i] - point[0], (init.y.empty() ? 0.0 : init.y[i]) - point[1]);
+    const double d =
+        std::hypot(init.x[i] - point[0], (init.y.empty() ? 0.0 : init.y[i]) - point[1]);
     if (d < best.second) best = {int(i), d};
   }
   return best;
@@ -122,10 +123,14 @@ double available_memory_bytes() {
 
 const char* to_string(ParticleOrder o) {
   switch (o) {
-    case ParticleOrder::Layout: return "layout";
-    case ParticleOrder::Cells: return "cells";
-    case ParticleOrder::Morton: return "morton";
-    case ParticleOrder::Shuffled: return "shuffled";
+    case ParticleOrder::Layout:
+      return "layout";
+    case ParticleOrder::Cells:
+      return "cells";
+    case ParticleOrder::Morton:
+      return "morton";
+    case ParticleOrder::Shuffled:
+      return "shuffled";
   }
   return "?";
 }

@@ -60,20 +60,20 @@ class EnergyBudget : public Observer<Solver> {
   }
   void check(const Solver& s) override {
     const auto [k, e] = s.energy();
-    const double bound = interior_prescribed_ > 0 ? velocity_bound_
-                                                  : ENERGY_FACTOR * (work_.e0 + work_.w_abs);
+    const double bound =
+        interior_prescribed_ > 0 ? velocity_bound_ : ENERGY_FACTOR * (work_.e0 + work_.w_abs);
     if (!(k + e > bound)) return;
     const auto [i, ei] = s.most_energetic();
-    const std::string why =
-        interior_prescribed_ > 0
-            ? "the velocity-scale bound " + std::to_string(bound)
-            : "the bound " + std::to_string(bound) + " = " + std::to_string(int(ENERGY_FACTOR)) +
-                  " × (initial energy " + std::to_string(work_.e0) +
-                  " + work done by the boundaries " + std::to_string(work_.w_abs) + ")";
-    throw RunFailure("runaway energy at step " + std::to_string(s.step_count()) + " (t = " +
-                     std::to_string(s.time()) + " s): total energy " + std::to_string(k + e) +
-                     " exceeds " + why + "; largest at real particle " + std::to_string(i) +
-                     " at (" + std::to_string(run_.init.x[i]) + ", " +
+    const std::string why = interior_prescribed_ > 0
+                                ? "the velocity-scale bound " + std::to_string(bound)
+                                : "the bound " + std::to_string(bound) + " = " +
+                                      std::to_string(int(ENERGY_FACTOR)) + " × (initial energy " +
+                                      std::to_string(work_.e0) + " + work done by the boundaries " +
+                                      std::to_string(work_.w_abs) + ")";
+    throw RunFailure("runaway energy at step " + std::to_string(s.step_count()) +
+                     " (t = " + std::to_string(s.time()) + " s): total energy " +
+                     std::to_string(k + e) + " exceeds " + why + "; largest at real particle " +
+                     std::to_string(i) + " at (" + std::to_string(run_.init.x[i]) + ", " +
                      std::to_string(run_.init.y[i]) + ") initially, with energy " +
                      std::to_string(ei) + ". " + runaway_advice(run_.scene, run_.courant));
   }

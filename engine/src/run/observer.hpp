@@ -20,9 +20,9 @@ struct RunContext {
   const RunOptions& options;
   std::filesystem::path out;
   double dt = 0;
-  long steps = 0;                         // the run ends at this step
-  double courant = 0;                     // c Δt / Δx_min of this run
-  std::vector<std::string>& warnings;     // the summary's, in the order they arose
+  long steps = 0;                      // the run ends at this step
+  double courant = 0;                  // c Δt / Δx_min of this run
+  std::vector<std::string>& warnings;  // the summary's, in the order they arose
 };
 
 /// One output or guard of a run. The loop calls, per step: advance (every observer), then on a

@@ -80,9 +80,9 @@ class Probes : public Observer<Solver> {
     std::vector<double> ex;
     for (double tr : t) ex.push_back(bar.stress(xp, tr));
     sum.errors.emplace_back("stress_at_" + ref.probe, relative_l2_percent(num, ex));
-    sum.errors.emplace_back("stress_at_" + ref.probe + "_masked",
-                            masked_relative_l2_percent(t, num, ex, bar.jump_times(xp, s.time()),
-                                                       1.01 * run_.dt));
+    sum.errors.emplace_back(
+        "stress_at_" + ref.probe + "_masked",
+        masked_relative_l2_percent(t, num, ex, bar.jump_times(xp, s.time()), 1.01 * run_.dt));
   }
 
   const RunContext& run_;

@@ -75,8 +75,8 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   sum.dt_s = time.dt;
   if (init.mesh.dropped)
     std::cerr << "tsph: " << init.mesh.dropped << " virtual cells dropped by the scene's rules\n";
-  const RunContext run{scene,      init,          opt,          opt.out_dir,
-                       time.dt,    time.steps,    time.courant, sum.warnings};
+  const RunContext run{scene,   init,       opt,          opt.out_dir,
+                       time.dt, time.steps, time.courant, sum.warnings};
 
   // A layout that fails before the first step (a singular correction matrix, a degenerate
   // cell) is the scene's fault: a scene error, as check reports it.

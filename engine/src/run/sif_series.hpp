@@ -22,9 +22,8 @@ class SifSeries : public Observer<Solver> {
         sampler_(run.scene, run.init),
         series_{"sif",
                 {"t", "t_over_tc", "K", "K_normalised", "fit_residual", "opening_velocity",
-                 "tip_mode_stress", "tip_mode_opening", "K_J", "K_J_normalised",
-                 "tip_alt_stress", "tip_alt_opening", "near_tip_stress_normalised",
-                 "tip_alt_stress_kj"},
+                 "tip_mode_stress", "tip_mode_opening", "K_J", "K_J_normalised", "tip_alt_stress",
+                 "tip_alt_opening", "near_tip_stress_normalised", "tip_alt_stress_kj"},
                 {}} {
     view_ = Kokkos::View<int*, typename Solver::Mem>("tsph::sif", sampler_.particles().size());
     auto h = Kokkos::create_mirror_view(view_);
@@ -67,9 +66,8 @@ class SifSeries : public Observer<Solver> {
     // gather() returns LayoutRight rows on the host: particle k, field f at k * stride + f.
     const SifSample x = sampler_.evaluate(rows, int(g.extent(1)), s.time());
     series_.add({s.time(), s.time() / sampler_.t_c(), x.k, x.k_normalised, x.fit_residual,
-                 x.opening_velocity, x.tip_mode_stress, x.tip_mode_opening, x.k_j,
-                 x.k_j_normalised, x.tip_alt_stress, x.tip_alt_opening, x.near_tip_stress,
-                 x.tip_alt_stress_kj});
+                 x.opening_velocity, x.tip_mode_stress, x.tip_mode_opening, x.k_j, x.k_j_normalised,
+                 x.tip_alt_stress, x.tip_alt_opening, x.near_tip_stress, x.tip_alt_stress_kj});
   }
   /// Normalised K (`k` = "K": the stress fit, "K_J": the J integral) against multiplier ×
   /// Freund on the scene's t/t_c window.
@@ -83,8 +81,7 @@ class SifSeries : public Observer<Solver> {
       const double tc = row[tc_col], kn = row[k_col];
       if (tc < 0.95) before = std::max(before, std::abs(kn));
       if (tc < ref.window_tc[0] || tc > ref.window_tc[1]) continue;
-      const double k_ex =
-          ref.multiplier * freund_normalised(tc, run_.scene.material.poisson_ratio);
+      const double k_ex = ref.multiplier * freund_normalised(tc, run_.scene.material.poisson_ratio);
       num.push_back(kn);
       ex.push_back(k_ex);
       max_rel = std::max(max_rel, std::abs(kn - k_ex) / std::abs(k_ex));
@@ -103,11 +100,11 @@ class SifSeries : public Observer<Solver> {
     for (const auto& t : scene.tip_filter.tips) {
       const double d = std::hypot(t[0] - scene.sif.tip[0], t[1] - scene.sif.tip[1]);
       if (radius > scene.sif.window[0] - d) {
-        run_.warnings.push_back(
-            "tip_filter: the stress filter's radius (" + std::to_string(radius) +
-            " m) reaches into the stress fit's window (sif.window_m from " +
-            std::to_string(scene.sif.window[0]) +
-            " m): the stress-fit K reads filtered stress; K_J does not");
+        run_.warnings.push_back("tip_filter: the stress filter's radius (" +
+                                std::to_string(radius) +
+                                " m) reaches into the stress fit's window (sif.window_m from " +
+                                std::to_string(scene.sif.window[0]) +
+                                " m): the stress-fit K reads filtered stress; K_J does not");
         return;
       }
     }

@@ -11,7 +11,7 @@
 namespace tsph::detail {
 
 /// Above these the run warns that the scene seems to need moving-particles / jaumann.
-constexpr double STRAIN_WARNING = 0.01;            // 1 % strain
+constexpr double STRAIN_WARNING = 0.01;              // 1 % strain
 constexpr double ROTATION_WARNING_RAD = M_PI / 180;  // 1 degree
 /// A small-strain linear elastic run past 100 % strain has blown up, whatever the energy balance
 /// says (an unstable mode at a driven edge feeds the boundaries' work as well:
@@ -26,8 +26,7 @@ class StrainGuard : public Observer<Solver> {
  public:
   explicit StrainGuard(const RunContext& run)
       : run_(run),
-        any_axis_traction_(std::any_of(run.init.combinations.begin(),
-                                       run.init.combinations.end(),
+        any_axis_traction_(std::any_of(run.init.combinations.begin(), run.init.combinations.end(),
                                        [](const BoundaryCombination& c) {
                                          return c.traction_axis == 0 || c.traction_axis == 1;
                                        })) {}
@@ -35,14 +34,13 @@ class StrainGuard : public Observer<Solver> {
   void check(const Solver& s) override {
     const auto [i, e] = s.most_strained();
     if (e > STRAIN_FAILURE)
-      throw RunFailure("runaway strain at step " + std::to_string(s.step_count()) + " (t = " +
-                       std::to_string(s.time()) + " s): the strain De⁻¹σ reaches " +
-                       std::to_string(100 * e) + " % at real particle " + std::to_string(i) +
-                       " at (" + std::to_string(run_.init.x[i]) + ", " +
-                       std::to_string(run_.init.y[i]) + ") initially, above the " +
-                       std::to_string(int(100 * STRAIN_FAILURE)) +
-                       " % no linear elastic run reaches. " +
-                       runaway_advice(run_.scene, run_.courant));
+      throw RunFailure(
+          "runaway strain at step " + std::to_string(s.step_count()) +
+          " (t = " + std::to_string(s.time()) + " s): the strain De⁻¹σ reaches " +
+          std::to_string(100 * e) + " % at real particle " + std::to_string(i) + " at (" +
+          std::to_string(run_.init.x[i]) + ", " + std::to_string(run_.init.y[i]) +
+          ") initially, above the " + std::to_string(int(100 * STRAIN_FAILURE)) +
+          " % no linear elastic run reaches. " + runaway_advice(run_.scene, run_.courant));
     effect_warnings(s, e);
   }
   // The edge-rotation warning is not carried: a resumed run may say it again.
@@ -83,7 +81,8 @@ class StrainGuard : public Observer<Solver> {
         warned_edge_rotation_ = true;
         run_.warnings.push_back(
             "an axis-aligned traction edge (stress_nn, stress_nt as x/y components) has turned "
-            "by " + degrees(r) + " degrees" + at + ": its frame does not turn with it (above " +
+            "by " +
+            degrees(r) + " degrees" + at + ": its frame does not turn with it (above " +
             degrees(ROTATION_WARNING_RAD) + " degrees); traction_normal = \"outward\" does");
       }
     }

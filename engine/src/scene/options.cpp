@@ -150,9 +150,9 @@ TipFilterOptions parse_tip_filter(const TableReader& root, int dim,
                                   const std::vector<Crack>& cracks, const SifOptions& sif) {
   TipFilterOptions o;
   if (!root.has("tip_filter")) return o;
-  const TableReader r(root.context(), root.subtable("tip_filter"), "tip_filter",
-                      {"tip_m", "radius_spacings", "every", "strength", "order", "fields",
-                       "stress_increment", "side", "ahead"});
+  const TableReader r(
+      root.context(), root.subtable("tip_filter"), "tip_filter",
+      {"tip_m", "radius_spacings", "every", "strength", "order", "fields", "stress_increment"});
   if (dim != 2) r.fail("radius_spacings", "the tip filter needs a 2D (rectangle) scene");
   o.enabled = true;
   if (r.has("tip_m")) {
@@ -197,34 +197,6 @@ TipFilterOptions parse_tip_filter(const TableReader& root, int dim,
            "orders above 2 filter the stress only by its change (stress_increment = "
            "true): on the stress itself the filter of order 16 amplifies a mode at the "
            "edges (docs/results/stability/tip_mode.md, \"Filters of higher order\")");
-  const std::string side = r.string("side", "all");
-  if (side != "all" && side != "behind")
-    r.fail("side", "must be \"all\" or \"behind\", got " + quoted(side));
-  o.behind_only = side == "behind";
-  if (r.has("ahead") && !o.behind_only)
-    r.fail("ahead",
-           "is the direction that side = \"behind\" needs; this filter has side = \"all\"");
-  if (o.behind_only) {
-    if (r.has("ahead") && !r.has("tip_m"))
-      r.fail("ahead",
-             "the tips come from [[crack]] or [sif], which give their direction; name "
-             "a tip with tip_m to set it");
-    if (r.has("ahead")) {
-      const auto a = r.numbers("ahead", 2, " ([ax, ay])");
-      const double n = std::hypot(a[0], a[1]);
-      if (!(std::abs(n - 1) < 1e-9))
-        r.fail("ahead", "must be a unit vector, got [" + fmt(a[0]) + ", " + fmt(a[1]) + "]");
-      o.ahead.push_back({a[0], a[1]});
-    } else if (r.has("tip_m") || cracks.empty()) {
-      if (!sif.enabled)
-        r.fail("ahead",
-               "missing; side = \"behind\" with tip_m and no [sif] table needs the "
-               "direction into the ligament");
-      o.ahead.push_back(sif.ahead);
-    } else {
-      for (const auto& k : cracks) o.ahead.push_back(k.direction());
-    }
-  }
   return o;
 }
 

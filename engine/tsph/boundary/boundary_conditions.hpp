@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "tsph/boundary/turning_edges.hpp"
-#include "tsph/kernels/capture.hpp"
 #include "tsph/initial_state.hpp"
+#include "tsph/kernels/capture.hpp"
 #include "tsph/kernels/voigt.hpp"
 
 namespace tsph {

@@ -10,8 +10,8 @@
 
 #include <vector>
 
-#include "tsph/kernels/edge_frame.hpp"
 #include "tsph/initial_state.hpp"
+#include "tsph/kernels/edge_frame.hpp"
 
 namespace tsph {
 

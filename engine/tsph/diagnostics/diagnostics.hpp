@@ -10,8 +10,8 @@
 #include <utility>
 #include <vector>
 
-#include "tsph/kernels/capture.hpp"
 #include "tsph/fixed_order_sum.hpp"
+#include "tsph/kernels/capture.hpp"
 #include "tsph/solver/state.hpp"
 #include "tsph/solver/weights.hpp"
 

@@ -69,8 +69,7 @@ State make_state(const Scene& scene, const InitialState& init, double dt,
                  typename State::ExecSpace exec = {}, LoopStrategy strategy = {}) {
   using Scalar = typename State::Scalar;
   constexpr int Dim = State::Dim;
-  if (strategy.pairs != PairStrategy::Cached &&
-      (!scene.cracks.empty() || scene.tip_filter.enabled))
+  if (strategy.pairs != PairStrategy::Cached && (!scene.cracks.empty() || scene.tip_filter.enabled))
     throw std::invalid_argument(std::string("make_state: pairs = ") + to_string(strategy.pairs) +
                                 " does not support cracks or a tip filter (they read the "
                                 "stored weights); use pairs = cached");
@@ -84,13 +83,12 @@ State make_state(const Scene& scene, const InitialState& init, double dt,
   s.dt = dt;
   s.strategy = strategy;
   const auto& m = scene.material;
-  s.law = m.model == MaterialModel::Bar1D
-              ? Elasticity<Dim, Scalar>::bar(Scalar(m.youngs_modulus))
-          : m.model == MaterialModel::PlaneStress
-              ? Elasticity<Dim, Scalar>::plane_stress(Scalar(m.youngs_modulus),
-                                                      Scalar(m.poisson_ratio))
-              : Elasticity<Dim, Scalar>::plane_strain(Scalar(m.youngs_modulus),
-                                                      Scalar(m.poisson_ratio));
+  s.law =
+      m.model == MaterialModel::Bar1D ? Elasticity<Dim, Scalar>::bar(Scalar(m.youngs_modulus))
+      : m.model == MaterialModel::PlaneStress
+          ? Elasticity<Dim, Scalar>::plane_stress(Scalar(m.youngs_modulus), Scalar(m.poisson_ratio))
+          : Elasticity<Dim, Scalar>::plane_strain(Scalar(m.youngs_modulus),
+                                                  Scalar(m.poisson_ratio));
   const double nu = m.poisson_ratio, E = m.youngs_modulus;
   if (m.model == MaterialModel::PlaneStrain) {
     s.nu_bar = Scalar(nu / (1 - nu));

@@ -12,8 +12,8 @@
 
 #include "tsph/boundary/boundary_conditions.hpp"
 #include "tsph/effects.hpp"
-#include "tsph/kernels/elasticity.hpp"
 #include "tsph/fixed_order_sum.hpp"
+#include "tsph/kernels/elasticity.hpp"
 #include "tsph/pair_sources.hpp"
 #include "tsph/pair_weights.hpp"
 #include "tsph/particle_set.hpp"

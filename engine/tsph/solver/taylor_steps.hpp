@@ -8,8 +8,8 @@
 
 #include "tsph/kernels/capture.hpp"
 #include "tsph/kernels/corrected_operators.hpp"
-#include "tsph/solver/weights.hpp"
 #include "tsph/kernels/taylor_step.hpp"
+#include "tsph/solver/weights.hpp"
 
 namespace tsph {
 

@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "tsph/initial_state.hpp"
-#include "tsph/scene.hpp"
 #include "tsph/kernels/voigt.hpp"
+#include "tsph/scene.hpp"
 
 namespace tsph {
 

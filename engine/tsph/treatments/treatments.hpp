@@ -29,9 +29,9 @@ void plan_tip_filter(State& st, const Scene& scene, const InitialState& init) {
     return bits;
   };
   using Filter = decltype(st.tip_filter);
-  st.tip_filter = Filter::plan(o.tips, o.ahead, 0.25 * scene.spacing(),
-                               scene.tip_filter_radius(), o.strength, o.every, o.velocity, o.stress,
-                               o.stress_increment, init.x, init.y, st.virt.size(), keep_bits);
+  st.tip_filter =
+      Filter::plan(o.tips, scene.tip_filter_radius(), o.strength, o.every, o.velocity, o.stress,
+                   o.stress_increment, init.x, init.y, st.virt.size(), keep_bits);
   if (o.order > 2 && State::Effects::moving_particles)
     throw std::invalid_argument(
         "tip_filter.order = " + std::to_string(o.order) +

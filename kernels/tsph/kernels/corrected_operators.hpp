@@ -39,9 +39,9 @@ struct TargetCorrection {
   Scalar minv[Dim][Dim] = {};  // M⁻¹ (identity without correction)
   Scalar alpha = 0;
   Scalar beta[Dim] = {};
-  Scalar big_g[Dim] = {};      // G = M⁻¹ Σ g
-  bool singular = false;       // M singular or badly conditioned: the run must stop
-  bool fpm_fallback = false;   // FPM asked for but ill-conditioned: Shepard used
+  Scalar big_g[Dim] = {};     // G = M⁻¹ Σ g
+  bool singular = false;      // M singular or badly conditioned: the run must stop
+  bool fpm_fallback = false;  // FPM asked for but ill-conditioned: Shepard used
 
   KOKKOS_INLINE_FUNCTION Scalar value_weight(Scalar w, const Scalar (&g)[Dim]) const {
     Scalar a = alpha * w;
@@ -59,7 +59,8 @@ struct TargetCorrection {
 /// d×d inverse with the singularity test of docs/numerics.md: τ = tr(M)/d, singular when
 /// τ ≤ 0 or det(M) ≤ 1e-10 τ^d.
 template <int Dim, class Scalar>
-KOKKOS_INLINE_FUNCTION bool invert_correction(const Scalar (&m)[Dim][Dim], Scalar (&inv)[Dim][Dim]) {
+KOKKOS_INLINE_FUNCTION bool invert_correction(const Scalar (&m)[Dim][Dim],
+                                              Scalar (&inv)[Dim][Dim]) {
   Scalar tau = 0;
   for (int d = 0; d < Dim; ++d) tau += m[d][d];
   tau /= Dim;
@@ -98,8 +99,8 @@ KOKKOS_INLINE_FUNCTION bool invert_correction(const Scalar (&m)[Dim][Dim], Scala
 
 /// Turns a target's moments into its correction (docs/numerics.md).
 template <int Dim, class Scalar>
-KOKKOS_INLINE_FUNCTION TargetCorrection<Dim, Scalar> make_correction(
-    const Moments<Dim, Scalar>& mo, ValueRule rule) {
+KOKKOS_INLINE_FUNCTION TargetCorrection<Dim, Scalar> make_correction(const Moments<Dim, Scalar>& mo,
+                                                                     ValueRule rule) {
   TargetCorrection<Dim, Scalar> c;
   if (rule == ValueRule::Plain) {
     for (int a = 0; a < Dim; ++a) {

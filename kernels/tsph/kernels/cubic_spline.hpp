@@ -40,7 +40,8 @@ struct CubicSpline {
   }
 
   /// ∇_I W_IJ = (x_I − x_J)/(r h) · dW/dξ, written into grad; `dx` = x_J − x_I.
-  KOKKOS_INLINE_FUNCTION void gradient(const Scalar (&dx)[Dim], Scalar r, Scalar (&grad)[Dim]) const {
+  KOKKOS_INLINE_FUNCTION void gradient(const Scalar (&dx)[Dim], Scalar r,
+                                       Scalar (&grad)[Dim]) const {
     if (r <= 0) {
       for (int d = 0; d < Dim; ++d) grad[d] = 0;
       return;

@@ -22,8 +22,8 @@ KOKKOS_INLINE_FUNCTION void edge_normal(Scalar px, Scalar py, Scalar qx, Scalar 
 
 /// σ_nn = n·σ·n, σ_nt = n·σ·t, σ_tt = t·σ·t.
 template <class Scalar>
-KOKKOS_INLINE_FUNCTION void stress_to_frame(Scalar nx, Scalar ny, const Scalar (&s)[3],
-                                            Scalar& snn, Scalar& snt, Scalar& stt) {
+KOKKOS_INLINE_FUNCTION void stress_to_frame(Scalar nx, Scalar ny, const Scalar (&s)[3], Scalar& snn,
+                                            Scalar& snt, Scalar& stt) {
   const Scalar sxx = s[voigt::XX], syy = s[voigt::YY], sxy = s[voigt::XY];
   snn = nx * nx * sxx + ny * ny * syy + 2 * nx * ny * sxy;
   snt = nx * ny * (syy - sxx) + (nx * nx - ny * ny) * sxy;

@@ -5,7 +5,9 @@
 namespace tsph {
 
 /// Number of independent components of a symmetric Dim×Dim tensor (1, 3, 6).
-constexpr int voigt_size(int dim) { return dim * (dim + 1) / 2; }
+constexpr int voigt_size(int dim) {
+  return dim * (dim + 1) / 2;
+}
 
 /// Voigt component names. 1D uses XX only; 2D XX, YY, XY; 3D all six.
 namespace voigt {
