@@ -17,7 +17,7 @@ namespace tsph::detail {
 template <class Solver>
 class SifSeries : public Observer<Solver> {
  public:
-  SifSeries(const RunContext& run)
+  explicit SifSeries(const RunContext& run)
       : run_(run),
         sampler_(run.scene, run.init),
         series_{"sif",

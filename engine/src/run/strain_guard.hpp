@@ -55,11 +55,11 @@ class StrainGuard : public Observer<Solver> {
 
  private:
   void effect_warnings(const Solver& s, double strain) {
-    const std::string at = " at step " + std::to_string(s.step_count());
+    const auto at = [&s]() { return " at step " + std::to_string(s.step_count()); };
     const auto degrees = [](double r) { return std::to_string(r * 180 / M_PI); };
     if (!Effects::moving_particles && !warned_strain_ && strain > STRAIN_WARNING) {
       warned_strain_ = true;
-      run_.warnings.push_back("strain reaches " + std::to_string(100 * strain) + " %" + at +
+      run_.warnings.push_back("strain reaches " + std::to_string(100 * strain) + " %" + at() +
                               " without the moving-particles effect: the geometric "
                               "nonlinearity is ignored (above " +
                               std::to_string(100 * STRAIN_WARNING) + " %)");
@@ -68,7 +68,7 @@ class StrainGuard : public Observer<Solver> {
       const double r = s.max_rotation();
       if (r > ROTATION_WARNING_RAD) {
         warned_rotation_ = true;
-        run_.warnings.push_back("material rotation reaches " + degrees(r) + " degrees" + at +
+        run_.warnings.push_back("material rotation reaches " + degrees(r) + " degrees" + at() +
                                 " without the jaumann effect: stresses are not rotated (above " +
                                 degrees(ROTATION_WARNING_RAD) + " degrees)");
       }
@@ -82,7 +82,7 @@ class StrainGuard : public Observer<Solver> {
         run_.warnings.push_back(
             "an axis-aligned traction edge (stress_nn, stress_nt as x/y components) has turned "
             "by " +
-            degrees(r) + " degrees" + at + ": its frame does not turn with it (above " +
+            degrees(r) + " degrees" + at() + ": its frame does not turn with it (above " +
             degrees(ROTATION_WARNING_RAD) + " degrees); traction_normal = \"outward\" does");
       }
     }
