@@ -1,6 +1,8 @@
 #pragma once
 // What the run loop owns besides time: a list of observers, each one output or guard with its
 // own checkpoint keys (docs/architecture.md, "How to add an output").
+#include <Kokkos_Core.hpp>
+
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -47,6 +49,16 @@ class Observer {
   virtual void save(Checkpoint&) const {}
   virtual void restore(const Checkpoint&) {}
 };
+
+/// The real particles `index` on the device (the particles a series gathers).
+template <class Mem>
+Kokkos::View<int*, Mem> device_indices(const std::string& label, const std::vector<int>& index) {
+  Kokkos::View<int*, Mem> v(label, index.size());
+  auto h = Kokkos::create_mirror_view(v);
+  for (std::size_t k = 0; k < index.size(); ++k) h(k) = index[k];
+  Kokkos::deep_copy(v, h);
+  return v;
+}
 
 /// `x` in 4 significant digits (%g), for messages.
 inline std::string short_number(double x) {

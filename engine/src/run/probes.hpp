@@ -36,10 +36,7 @@ class Probes : public Observer<Solver> {
       for (int k = 0; k < Solver::NS; ++k) c.push_back(p.name + ".stress_" + voigt[k]);
       for (int d = 0; d < Dim; ++d) c.push_back(p.name + ".displacement_" + axis[d]);
     }
-    view_ = Kokkos::View<int*, typename Solver::Mem>("tsph::probes", index_.size());
-    auto h = Kokkos::create_mirror_view(view_);
-    for (std::size_t k = 0; k < index_.size(); ++k) h(k) = index_[k];
-    Kokkos::deep_copy(view_, h);
+    view_ = device_indices<typename Solver::Mem>("tsph::probes", index_);
   }
 
   void start(const Solver& s) override { take(s); }

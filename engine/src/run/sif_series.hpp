@@ -20,16 +20,12 @@ class SifSeries : public Observer<Solver> {
   explicit SifSeries(const RunContext& run)
       : run_(run),
         sampler_(run.scene, run.init),
+        view_(device_indices<typename Solver::Mem>("tsph::sif", sampler_.particles())),
         series_{"sif",
                 {"t", "t_over_tc", "K", "K_normalised", "fit_residual", "opening_velocity",
                  "tip_mode_stress", "tip_mode_opening", "K_J", "K_J_normalised", "tip_alt_stress",
                  "tip_alt_opening", "near_tip_stress_normalised", "tip_alt_stress_kj"},
-                {}} {
-    view_ = Kokkos::View<int*, typename Solver::Mem>("tsph::sif", sampler_.particles().size());
-    auto h = Kokkos::create_mirror_view(view_);
-    for (std::size_t k = 0; k < h.extent(0); ++k) h(k) = sampler_.particles()[k];
-    Kokkos::deep_copy(view_, h);
-  }
+                {}} {}
 
   void start(const Solver& s) override {
     filter_warning();

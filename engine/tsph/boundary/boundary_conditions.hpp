@@ -153,8 +153,7 @@ class BoundaryConditions {
         for (int k = 0; k < 6; ++k) load_host_(c, k) = Scalar(0);
         continue;
       }
-      CurvedEdges<Scalar, Mem>::fill_loads(combos_[c].turning, t_half, t_full,
-                                           [&](int k) -> Scalar& { return load_host_(c, k); });
+      CurvedEdges<Scalar, Mem>::fill_loads(combos_[c].turning, t_half, t_full, load_host_, c);
     }
     Kokkos::deep_copy(exec, apply_.traction.turning.load, load_host_);
   }

@@ -32,15 +32,17 @@ struct CurvedEdges {
 
   /// The kind of a combination's turning frame, for `kind`.
   static int kind_of(const TurningFrame& f) { return f.wall ? WALL : TRACTION; }
-  /// The row of `load` for a combination's turning frame at t^{n+½} and t^{n+1}.
-  template <class Row>
-  static void fill_loads(const TurningFrame& f, double t_half, double t_full, Row&& row) {
-    row(0) = Scalar(f.stress_nn(t_half));
-    row(1) = Scalar(f.stress_nt(t_half));
-    row(2) = Scalar(f.stress_nn(t_full));
-    row(3) = Scalar(f.stress_nt(t_full));
-    row(4) = f.wall ? Scalar(f.velocity_n(t_half)) : Scalar(0);
-    row(5) = f.wall ? Scalar(f.velocity_n(t_full)) : Scalar(0);
+  /// Row `c` of the host table `load` (a mirror of `load`) for a combination's turning frame
+  /// at t^{n+½} and t^{n+1}.
+  template <class HostLoad>
+  static void fill_loads(const TurningFrame& f, double t_half, double t_full, const HostLoad& load,
+                         std::size_t c) {
+    load(c, 0) = Scalar(f.stress_nn(t_half));
+    load(c, 1) = Scalar(f.stress_nt(t_half));
+    load(c, 2) = Scalar(f.stress_nn(t_full));
+    load(c, 3) = Scalar(f.stress_nt(t_full));
+    load(c, 4) = f.wall ? Scalar(f.velocity_n(t_half)) : Scalar(0);
+    load(c, 5) = f.wall ? Scalar(f.velocity_n(t_full)) : Scalar(0);
   }
 
   /// t^{n+½} for a particle of a turning edge of combination `combo`.
