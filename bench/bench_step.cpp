@@ -253,14 +253,14 @@ struct SolverBox : AnySolver {
 std::unique_ptr<AnySolver> g_solver;
 
 // One point of the layout/loop-strategy knobs (README, Benchmarks): the default is the
-// engine's, {Morton, Cached, Range}.
+// engine's, {Morton, Range}.
 struct Knobs {
   tsph::ParticleOrder order = tsph::ParticleOrder::Morton;
   tsph::LoopStrategy strategy;
   double relaxation = 0;  // time.position_relaxation of the scene (moving particles)
   std::string name() const {
-    return std::string(tsph::to_string(order)) + "/" + tsph::to_string(strategy.pairs) + "/" +
-           tsph::to_string(strategy.policy) + (relaxation > 0 ? "/relaxed" : "");
+    return std::string(tsph::to_string(order)) + "/" + tsph::to_string(strategy.policy) +
+           (relaxation > 0 ? "/relaxed" : "");
   }
 };
 
@@ -452,19 +452,13 @@ void add_relaxed(long n) {
 }
 
 // The knobs, one at a time from the default (2D, double, fixed particles, full step):
-//   Knobs2D/double/fixed/<order>/<pairs>/<policy>/N:<n>
-// Pair-count-based counters (pairs_per_s, GFLOP/s, GB/s) use the cached strategy's model; for the
-// others read particle_steps_per_s.
+//   Knobs2D/double/fixed/<order>/<policy>/N:<n>
 void add_knobs(long n) {
   std::vector<Knobs> points;
   for (auto order : {tsph::ParticleOrder::Morton, tsph::ParticleOrder::Layout,
                      tsph::ParticleOrder::Cells, tsph::ParticleOrder::Shuffled})
     points.push_back({order, {}});
-  for (auto st : {tsph::LoopStrategy{tsph::PairStrategy::Cached, tsph::LoopPolicy::Team},
-                  tsph::LoopStrategy{tsph::PairStrategy::Recomputed, tsph::LoopPolicy::Range},
-                  tsph::LoopStrategy{tsph::PairStrategy::Recomputed, tsph::LoopPolicy::Team},
-                  tsph::LoopStrategy{tsph::PairStrategy::CellWalk, tsph::LoopPolicy::Range}})
-    points.push_back({tsph::ParticleOrder::Morton, st});
+  points.push_back({tsph::ParticleOrder::Morton, {tsph::LoopPolicy::Team}});
   for (const Knobs& k : points) {
     const std::string name = "Knobs2D/double/fixed/" + k.name() + "/N:" + std::to_string(n);
     auto* b = benchmark::RegisterBenchmark(name.c_str(), [n, k](benchmark::State& st) {

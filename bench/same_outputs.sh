@@ -12,6 +12,7 @@ declare -A END=([cases/stability/cantilever.toml]=0.5 [cases/stability/crack_hal
   [cases/stability/vibrating_bar_long.toml]=14.142135623730951
   [tests/scenes/cantilever_axis_pairs.toml]=0.5 [tests/scenes/cantilever_outward_corners.toml]=0.5)
 export OMP_PROC_BIND=false
+rm -rf "$out/old" "$out/new"  # a run refuses a folder that exists: stale outputs would be compared
 mkdir -p "$out/old" "$out/new"
 bad=0
 cd "$root"

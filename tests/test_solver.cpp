@@ -464,13 +464,7 @@ std::vector<std::vector<double>> run_with(const Scene& scene, const tsph::Initia
   return engine_fields(solver);
 }
 
-const tsph::LoopStrategy STRATEGIES[] = {
-    {tsph::PairStrategy::Cached, tsph::LoopPolicy::Range},
-    {tsph::PairStrategy::Cached, tsph::LoopPolicy::Team},
-    {tsph::PairStrategy::Recomputed, tsph::LoopPolicy::Range},
-    {tsph::PairStrategy::Recomputed, tsph::LoopPolicy::Team},
-    {tsph::PairStrategy::CellWalk, tsph::LoopPolicy::Range},
-};
+const tsph::LoopStrategy STRATEGIES[] = {{tsph::LoopPolicy::Range}, {tsph::LoopPolicy::Team}};
 
 // Every strategy computes the same sums in the same pair order with the same arithmetic, so it
 // must agree with the default (and hence with the serial reference above) to round-off, and
@@ -485,7 +479,7 @@ void compare_strategies(const Scene& base) {
   const auto ref = run_with<Dim, Effects, Kokkos::Serial>(scene, init, {}, steps);
   const char** names = Dim == 1 ? FIELD_NAMES_1D : FIELD_NAMES_2D;
   for (const auto& st : STRATEGIES) {
-    const std::string what = std::string(tsph::to_string(st.pairs)) + "/" + tsph::to_string(st.policy);
+    const std::string what = tsph::to_string(st.policy);
     const auto ser = run_with<Dim, Effects, Kokkos::Serial>(scene, init, st, steps);
     bool identical = true;
     for (std::size_t f = 0; f < ref.size(); ++f) {
@@ -497,7 +491,7 @@ void compare_strategies(const Scene& base) {
       }
     }
     std::cout << "[ measured ] " << Dim << "D " << what << ": "
-              << (identical ? "bit-identical to" : "within 1e-12 of") << " cached/range\n";
+              << (identical ? "bit-identical to" : "within 1e-12 of") << " range\n";
 #ifdef KOKKOS_ENABLE_OPENMP
     const auto par = run_with<Dim, Effects, Kokkos::OpenMP>(scene, init, st, steps);
     for (std::size_t f = 0; f < ser.size(); ++f)
@@ -514,26 +508,6 @@ TEST(LoopStrategies, Plate2DFixed) { compare_strategies<2, E<false, false>>(plat
 TEST(LoopStrategies, Plate2DMovingJaumann) { compare_strategies<2, E<true, true>>(plate_scene(tsph::FiChoice::LinearExact)); }
 
 TEST(LoopStrategies, DiskOutwardEdgeMovingJaumannMidpoint) { compare_strategies<2, E<true, true>>(midpoint(disk_scene())); }
-
-TEST(LoopStrategies, UnsupportedCombinationsAreRefused) {
-  const Scene scene = plate_scene(tsph::FiChoice::LinearExact);
-  const auto init = tsph::build_initial_state(scene);
-  using S = tsph::Solver<2, double, E<false, false>, Kokkos::Serial>;
-  EXPECT_THROW(tsph::make_state<S::State>(scene, init, scene.time.dt, Kokkos::Serial(),
-                                          {tsph::PairStrategy::CellWalk, tsph::LoopPolicy::Team}),
-               std::invalid_argument);
-  Scene cracked = scene;
-  tsph::Crack c;
-  c.mouth = {0.0, 0.3};
-  c.tip = {0.4, 0.3};
-  cracked.cracks = {c};
-  const auto cinit = tsph::build_initial_state(cracked);
-  EXPECT_NO_THROW(S(cracked, cinit, scene.time.dt));
-  EXPECT_THROW(
-      tsph::make_state<S::State>(cracked, cinit, scene.time.dt, Kokkos::Serial(),
-                                 {tsph::PairStrategy::Recomputed, tsph::LoopPolicy::Range}),
-      std::invalid_argument);
-}
 
 // A run in another particle order is the same run renumbered (to round-off: the neighbour sums
 // run in another order); the orders really differ from the layout's.

@@ -383,16 +383,15 @@ TEST(CrackTip, HalfModelTenCrackTimes) {
   // cases/stability/crack_half_10tc.toml: 201 × 41, κ = 1.4, C = 0.9, 445 steps to 10 t_c.
   // Energy bound: with a constant traction σ0 on the top edge, the energy in the body can only
   // come from its work W(t) = σ0 ∫ u_y dx along the top (trapezoid over its particles); a
-  // dissipative stable scheme keeps E ≤ W. Tip mode (docs/method.md §9, tsph::SifSampler): the
-  // odd–even amplitude of σ_yy over the 4 ligament particles ahead of the tip and of the face
-  // opening velocity over the 4 face positions behind it, relative to their mean magnitude.
+  // dissipative stable scheme keeps E ≤ W. Tip mode (docs/method.md §9.4, tsph::SifSampler):
+  // the alternating (column-to-column) amplitude of σ_yy within 4Δx of the tip over the near-tip
+  // singular stress, and of the face opening velocity over its smooth part.
   // Measured (every 5 steps from 1.5 t_c): E/W at most 1.00118 (the discrete energy exceeds the
   // work by 0.12 %: the constrained traction update of docs/method.md §5.4 is not exactly
-  // energy-consistent); tip mode (stress) 0.14–0.16 from 2 t_c on, max 0.1643, no growth (0.1441
-  // at 10 t_c); tip mode (opening) 0.82 at 2 t_c, growing slowly to 0.9806 at 10 t_c (max
-  // 0.9912). Bounds: finite, E ≤ 1.01 W (8 × the measured excess), stress mode ≤ 0.25,
-  // opening mode ≤ 1.5 (the alternating part of the opening velocity stays of the order of its
-  // mean: it is large, but it does not run away).
+  // energy-consistent); tip mode (stress) 0.074 at 2 t_c, 0.118 at 10 t_c, max 0.1188 (it grows
+  // with the load, slowly); tip mode (opening) 0.67 at 2 t_c, 0.90 at 10 t_c, max 0.9196.
+  // Bounds: finite, E ≤ 1.01 W (8 × the measured excess), stress mode ≤ 0.18 and opening mode
+  // ≤ 1.4 (1.5 × the measured maxima: the alternating parts stay bounded, they do not run away).
   const auto scene = tsph::load_scene(scene_path("crack_half_10tc"));
   const auto init = tsph::build_initial_state(scene);
   const double dt = tsph::scene_dt(scene, init);
@@ -444,11 +443,11 @@ TEST(CrackTip, HalfModelTenCrackTimes) {
     const auto x =
         sif.evaluate(std::vector<double>(g.data(), g.data() + g.size()), int(g.extent(1)));
     if (tc >= 1.5) {
-      max_mode_stress = std::max(max_mode_stress, x.tip_mode_stress);
-      max_mode_opening = std::max(max_mode_opening, x.tip_mode_opening);
+      max_mode_stress = std::max(max_mode_stress, x.tip_alt_stress);
+      max_mode_opening = std::max(max_mode_opening, x.tip_alt_opening);
     }
-    mode_stress_end = x.tip_mode_stress;
-    mode_opening_end = x.tip_mode_opening;
+    mode_stress_end = x.tip_alt_stress;
+    mode_opening_end = x.tip_alt_opening;
   }
   std::printf(
       "crack 10 t_c: max E/W %.5f, tip mode stress max %.4f end %.4f, opening max %.4f "
@@ -459,8 +458,8 @@ TEST(CrackTip, HalfModelTenCrackTimes) {
   EXPECT_LT(max_w_mismatch, 1e-10);  // an identity: u advances by the trapezoid of v
   EXPECT_LE(max_e_over_w, 1.01);
   EXPECT_GT(max_e_over_w, 0.5) << "the load did no work?";
-  EXPECT_LE(max_mode_stress, 0.25);
-  EXPECT_LE(max_mode_opening, 1.5);
+  EXPECT_LE(max_mode_stress, 0.18);
+  EXPECT_LE(max_mode_opening, 1.4);
 }
 
 // ---- Open edges: refused, and what they do when allowed ---------------------------------------

@@ -3,7 +3,7 @@
 // engine/tsph/tip_filter.hpp), on the Mode-I half model to 10 t_c
 // (cases/stability/crack_half_10tc.toml).
 //
-// The metric. The older tip_mode_stress (|Σ(−1)^j f_j| / Σ|f_j| over the 4 ligament particles
+// The metric. A plain odd–even ratio (|Σ(−1)^j f_j| / Σ|f_j| over the 4 ligament particles
 // ahead of the tip) is not zero on a smooth singular profile: 1/√r sampled at r = Δx..4Δx alone
 // gives 0.132. tip_alt_stress fits σ_yy within 4Δx of the tip (faces excluded) by the Williams
 // terms n = 1, 3, 5, 6 plus A (−1)^column and reports |A| / σ_near, σ_near = K/√(2πΔx) the
@@ -84,13 +84,12 @@ TEST(TipMode, MetricIsZeroOnSmoothSingularFields) {
       sif, init, [&](double x, double y) { return f.stress(x, y); },
       [&](double x, double y) { return f.velocity(x, y); });
   const auto s = sif.evaluate(rows, 7);
-  // Measured: 0 and 1.1e-15 (round-off); the old metric on the same field: 0.2252.
-  std::printf("smooth field: tip_alt_stress %.3g, tip_alt_opening %.3g, old tip_mode_stress %.4f\n",
-              s.tip_alt_stress, s.tip_alt_opening, s.tip_mode_stress);
+  // Measured: 0 and 1.1e-15 (round-off).
+  std::printf("smooth field: tip_alt_stress %.3g, tip_alt_opening %.3g\n", s.tip_alt_stress,
+              s.tip_alt_opening);
   EXPECT_LT(s.tip_alt_stress, 1e-9);
   EXPECT_LT(s.tip_alt_opening, 1e-9);
   EXPECT_NEAR(s.near_tip_stress, f.a[0] / scene.sif.sigma0, 1e-9);
-  EXPECT_GT(s.tip_mode_stress, 0.1) << "the old 4-sample metric is not zero on a smooth profile";
 }
 
 TEST(TipMode, MetricRecoversAnAddedAlternation) {

@@ -2,7 +2,7 @@
 """Runs the Google Benchmark executables and writes the tables of docs/results/benchmarks.md (medians
 of repetitions).
 
-    ./tsph study bench-tables [--out DIR] [--reps N] [--quick] [--only scale]
+    ./tsph study bench-tables [--out DIR] [--reps N] [--quick] [--only scale|knobs]
 
 DIR (default docs/results/bench/) receives neighbours.md, step.md, ceilings.md, knobs.md, scale.md and
 the raw JSON of every run (*.json). The machine is shared and noisy: every figure is the median of
@@ -68,8 +68,9 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "results", "bench"))
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--only", choices=["scale"],
-                    help="scale: only scale.md, beside the step tables already in --out")
+    ap.add_argument("--only", choices=["scale", "knobs"],
+                    help="scale: only scale.md, beside the step tables already in --out; "
+                         "knobs: only knobs.md")
     a = ap.parse_args()
     build = os.environ.get("TSPH_BUILD", os.path.join(ROOT, "build", "openmp"))
     os.makedirs(a.out, exist_ok=True)
@@ -80,6 +81,10 @@ def main():
         st = {t: load(os.path.join(a.out, f"step_t{t}.json")) for t in (1, 2)}
         scale_table(a, bench, reps, st)
         print(open(os.path.join(a.out, "scale.md")).read())
+        return
+    if a.only == "knobs":
+        knobs_table(a, bench, reps, sizes)
+        print(open(os.path.join(a.out, "knobs.md")).read())
         return
 
     # --- neighbours ---------------------------------------------------------------------------
@@ -170,26 +175,33 @@ def main():
         f.write("\n".join(rows) + "\n\n")
         f.write(f"Phases at N = {nmax:,}, fixed particles, 2 threads, against the ceilings of "
                 f"ceilings.md (`{p_cmd} …`):\n\n" + "\n".join(prow) + "\n")
-    # --- the layout and loop-strategy knobs (one at a time from the default) -------------------
+    knobs_table(a, bench, reps, sizes)
+    scale_table(a, bench, reps, st)
+    for name in ("neighbours.md", "ceilings.md", "step.md", "knobs.md", "scale.md"):
+        print(open(os.path.join(a.out, name)).read())
+
+
+def knobs_table(a, bench, reps, sizes):
+    """The layout and loop-policy knobs, one at a time from the default → knobs.md."""
     ksizes = [n for n in sizes if n >= 10000] or sizes
     kn, k_cmd = run(os.path.join(bench, "bench_step"),
                     f"Knobs2D/double/fixed/.*/N:({'|'.join(map(str, ksizes))})/", 2, reps,
                     os.path.join(a.out, "knobs_t2.json"))
+    default = "morton/range"
     def knob(kname, n):  # names may carry a "/manual_time" suffix
         for k, v in kn.items():
             if k == f"Knobs2D/double/fixed/{kname}/N:{n}" or k.startswith(f"Knobs2D/double/fixed/{kname}/N:{n}/"):
                 return v
         return None
-    knob_names = sorted({k.split("/")[3] + "/" + k.split("/")[4] + "/" + k.split("/")[5]
-                         for k in kn}, key=lambda x: (x != "morton/cached/range", x))
-    krow = ["| particle order / pairs / loop policy | " +
+    knob_names = sorted({"/".join(k.split("/")[3:5]) for k in kn}, key=lambda x: (x != default, x))
+    krow = ["| particle order / loop policy | " +
             " | ".join(f"N = {n:,}: particle-steps/s (× default)" for n in ksizes) + " |",
             "|---|" + "---:|" * len(ksizes)]
     for kname in knob_names:
         cells = []
         for n in ksizes:
             b = knob(kname, n)
-            d = knob("morton/cached/range", n)
+            d = knob(default, n)
             if not b:
                 cells.append("–")
                 continue
@@ -198,11 +210,8 @@ def main():
         krow.append(f"| {kname} | " + " | ".join(cells) + " |")
     with open(os.path.join(a.out, "knobs.md"), "w") as f:
         f.write(f"2D full step, fixed particles, κ = 2.4, double, 2 threads; each row changes one "
-                f"knob from the engine's default (Morton order, cached weights, RangePolicy); medians of "
+                f"knob from the engine's default (Morton order, RangePolicy); medians of "
                 f"{reps} repetitions (`{k_cmd} …`).\n\n" + "\n".join(krow) + "\n")
-    scale_table(a, bench, reps, st)
-    for name in ("neighbours.md", "ceilings.md", "step.md", "knobs.md", "scale.md"):
-        print(open(os.path.join(a.out, name)).read())
 
 
 def scale_table(a, bench, reps, st):

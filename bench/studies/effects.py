@@ -293,8 +293,8 @@ def main():
             notes = []
             if extra.get("retriangulations"):
                 notes.append(f"{extra['retriangulations']:g} re-triangulations")
-            if sc["dim"] == 2 and "tip_mode_stress_final" in extra:
-                notes.append(f"tip mode σ {g(extra['tip_mode_stress_final'], 2)}")
+            if sc["dim"] == 2 and "tip_alt_stress_final" in extra:
+                notes.append(f"tip mode σ {g(extra['tip_alt_stress_final'], 2)}")
             if notes:
                 errs += " (" + ", ".join(notes) + ")"
             when = need[combo]

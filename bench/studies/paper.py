@@ -507,20 +507,20 @@ def main():
                        before=float(S(name)["extra"]["K_before_0.95tc_max_abs"]),
                        before_own=float(np.max(np.abs(kn[tt < 0.95]))) if np.any(tt < 0.95)
                        else 0.0,
-                       tms=float(S(name)["extra"]["tip_mode_stress_final"]),
-                       tmo=float(S(name)["extra"]["tip_mode_opening_final"]),
+                       tms=float(S(name)["extra"]["tip_alt_stress_final"]),
+                       tmo=float(S(name)["extra"]["tip_alt_opening_final"]),
                        t_end=float(S(name)["simulated_time_s"]) / CRACK_TC,
                        finite=bool(np.all(np.isfinite(kn))), steps=S(name)["steps"],
                        l2_j=err(name, "K_J_normalised"),
                        mx_j=float(S(name)["extra"]["K_J_max_relative_error_percent"]),
                        before_j=float(S(name)["extra"]["K_J_before_0.95tc_max_abs"]))
-            tms_w = sf["tip_mode_stress"][w]
+            tms_w = sf["tip_alt_stress"][w]
             row["tms_w"] = (float(tms_w[0]), float(tms_w[-1])) if len(tms_w) else (0, 0)
             curves[name] = (tt, kn, sf["K_J_normalised"])
             for i in range(len(tt)):
                 series.append([name, model, dx, k, sf["t"][i], tt[i], kn[i], ex[i],
                                sf["fit_residual"][i], sf["opening_velocity"][i],
-                               sf["tip_mode_stress"][i], sf["tip_mode_opening"][i],
+                               sf["tip_alt_stress"][i], sf["tip_alt_opening"][i],
                                sf["K_J_normalised"][i]])
         dsif.append(row)
         ref = CRACK_REF.get((model, dx, k), float("nan"))
@@ -528,8 +528,8 @@ def main():
     write_csv(os.path.join(out, "dsif.csv"),
               ["run", "model", "spacing_m", "kappa", "exact", "ours_L2_pct_1.5-3tc",
                "ours_max_rel_err_pct", "paper_L2_pct", "expected_L2_pct", "K_before_0.95tc_max_abs",
-               "tip_mode_stress_final", "tip_mode_opening_final", "tip_mode_stress_at_1.5tc",
-               "tip_mode_stress_at_3tc", "t_end_over_tc", "J_integral_L2_pct_1.5-3tc",
+               "tip_alt_stress_final", "tip_alt_opening_final", "tip_alt_stress_at_1.5tc",
+               "tip_alt_stress_at_3tc", "t_end_over_tc", "J_integral_L2_pct_1.5-3tc",
                "J_integral_max_rel_err_pct", "J_integral_K_before_0.95tc_max_abs", "status",
                "command"],
               [[r["name"], r["model"], r["dx"], r["k"], f"{r['mult']:g} x Freund",
@@ -544,8 +544,8 @@ def main():
                 S(r["name"]).get("status", "none"), R.command(r["name"])] for r in dsif])
     write_csv(os.path.join(out, "dsif_series.csv"),
               ["run", "model", "spacing_m", "kappa", "t_s", "t_over_tc", "K_normalised",
-               "K_exact_normalised", "fit_residual", "opening_velocity", "tip_mode_stress",
-               "tip_mode_opening", "K_J_normalised"], series)
+               "K_exact_normalised", "fit_residual", "opening_velocity", "tip_alt_stress",
+               "tip_alt_opening", "K_J_normalised"], series)
     for r in dsif:  # the study's own norm must agree with the engine's
         if r["ok"] and abs(r["l2_own"] - r["l2"]) > 0.01 * r["l2"] + 1e-9:
             print(f"paper: warning: {r['name']}: engine L2 {r['l2']:.4g} % vs study "
@@ -805,9 +805,10 @@ def write_markdown(out, R, S, t1, t2, t3, extras, dsif, C, wall, t_runs, args, e
     L += ["", "## Fig. 11 — dynamic stress intensity factor", "",
           "K/(σ0√H) from the stress fit over r ∈ [0.2, 0.6] m (fixed in metres), relative L2 and "
           "maximum error over t/t_c ∈ [1.5, 3]; Model F against 1 × Freund, Model H against "
-          "2 × Freund. The tip mode is the relative odd–even amplitude (|Σ(−1)^j f_j| / Σ|f_j|) of "
-          "σ_yy over the ligament particles ahead of the tip and of the face opening velocity "
-          "(time series in `dsif_series.csv`).", "",
+          "2 × Freund. The tip mode is the alternating (column-to-column) amplitude of σ_yy within "
+          "4Δx of the tip over the near-tip singular stress, and of the face opening velocity over "
+          "its smooth part, each separated from the smooth profile by a least-squares fit "
+          "(docs/method.md §9.4; time series in `dsif_series.csv`).", "",
           "The J integral (domain form over the virtual cells, q = 1 within 0.2 m of the tip, "
           "linear to 0 at 0.6 m; engine/tsph/sif.hpp) is written beside the stress fit.", "",
           "| run | model | Δ (m) | κ | L2 | max | expected | max \\|K\\| < 0.95 t_c | "

@@ -356,21 +356,22 @@ def crack(tmp):
             res[name] = (summ, s, e)
     with open(os.path.join(OUT, "crack_tip_mode.csv"), "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["model", "t_over_tc", "K_normalised", "tip_mode_stress", "tip_mode_opening"])
+        w.writerow(["model", "t_over_tc", "K_normalised", "tip_alt_stress", "tip_alt_opening"])
         for name, (summ, s, e) in res.items():
             for k in range(len(s["t"])):
-                w.writerow([name, s["t_over_tc"][k], s["K_normalised"][k], s["tip_mode_stress"][k],
-                            s["tip_mode_opening"][k]])
+                w.writerow([name, s["t_over_tc"][k], s["K_normalised"][k], s["tip_alt_stress"][k],
+                            s["tip_alt_opening"][k]])
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     for name, (summ, s, e) in res.items():
         lab = "Model H (half)" if "half" in name else "Model F (full plate)"
-        axes[0].plot(s["t_over_tc"], s["tip_mode_stress"], label=lab)
-        axes[1].plot(s["t_over_tc"], s["tip_mode_opening"], label=lab)
-    axes[0].set_title("tip mode: odd–even part of σ_yy, 4 ligament particles")
-    axes[1].set_title("tip mode: odd–even part of the face opening velocity")
+        late = s["t_over_tc"] >= 1.2  # before, the near-tip stress is too small for a ratio
+        axes[0].plot(s["t_over_tc"][late], s["tip_alt_stress"][late], label=lab)
+        axes[1].plot(s["t_over_tc"][late], s["tip_alt_opening"][late], label=lab)
+    axes[0].set_title("tip mode: alternating σ_yy within 4Δx / near-tip σ_yy")
+    axes[1].set_title("tip mode: alternating face opening velocity / smooth RMS")
     for ax in axes:
         ax.set_xlabel("t / t_c")
-        ax.set_ylabel("amplitude / mean magnitude")
+        ax.set_ylabel("relative amplitude")
         ax.set_xlim(0, 10)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
@@ -388,10 +389,10 @@ def crack(tmp):
         out[name] = dict(status=summ["status"], steps=summ["steps"],
                          k_error=summ.get("errors", {}).get("K_normalised", float("nan")),
                          finite=bool(np.isfinite(e["total"]).all()),
-                         ms2=at("tip_mode_stress", 1.9, 2.1), ms10=at("tip_mode_stress", 9.8, 10.0),
-                         mo2=at("tip_mode_opening", 1.9, 2.1), mo10=at("tip_mode_opening", 9.8, 10.0),
-                         ms_max=float(s["tip_mode_stress"][tc >= 1.5].max()),
-                         mo_max=float(s["tip_mode_opening"][tc >= 1.5].max()))
+                         ms2=at("tip_alt_stress", 1.9, 2.1), ms10=at("tip_alt_stress", 9.8, 10.0),
+                         mo2=at("tip_alt_opening", 1.9, 2.1), mo10=at("tip_alt_opening", 9.8, 10.0),
+                         ms_max=float(s["tip_alt_stress"][tc >= 1.5].max()),
+                         mo_max=float(s["tip_alt_opening"][tc >= 1.5].max()))
     return out
 
 
@@ -451,10 +452,10 @@ def write_md(map_rows, limits, long_rows, jit, gs, cr, corner, small, wall):
         lab = "Model H" if "half" in name else "Model F"
         L.append(f"| crack {lab}, 10 t_c | status, finite energy; K error on [1.5, 3] t_c | ok | "
                  f"{c['status']}, {c['steps']} steps, finite {c['finite']}; {c['k_error']:.2f} % |")
-        L.append(f"| crack {lab}, tip mode (σ_yy ahead) | mean at 2 t_c → 10 t_c; max after 1.5 t_c "
-                 f"| {'≤ 0.25' if 'half' in name else 'measured only'} | {c['ms2']:.3f} → {c['ms10']:.3f}; {c['ms_max']:.3f} |")
-        L.append(f"| crack {lab}, tip mode (opening velocity behind) | mean at 2 t_c → 10 t_c; max after 1.5 t_c "
-                 f"| {'≤ 1.5' if 'half' in name else 'measured only'} | {c['mo2']:.3f} → {c['mo10']:.3f}; {c['mo_max']:.3f} |")
+        L.append(f"| crack {lab}, tip mode (alternating σ_yy within 4Δx / near-tip σ_yy) | mean at 2 t_c → 10 t_c; max after 1.5 t_c "
+                 f"| {'≤ 0.18' if 'half' in name else 'measured only'} | {c['ms2']:.3f} → {c['ms10']:.3f}; {c['ms_max']:.3f} |")
+        L.append(f"| crack {lab}, tip mode (alternating opening velocity / smooth part) | mean at 2 t_c → 10 t_c; max after 1.5 t_c "
+                 f"| {'≤ 1.4' if 'half' in name else 'measured only'} | {c['mo2']:.3f} → {c['mo10']:.3f}; {c['mo_max']:.3f} |")
     L.append("\n## Courant limits\n")
     L.append("Measured largest stable C (grid of stability_map.csv; 2D bisected to ±0.005, "
              "courant_limit_2d.csv). 1D: the shock bar over 0.1 s (10 round trips); 2D: the plane "
@@ -532,9 +533,13 @@ def write_md(map_rows, limits, long_rows, jit, gs, cr, corner, small, wall):
              "not a Courant limit.")
     L.append("- Jittered layouts: some seeds are unstable at C = 0.8 and also at C = 0.4 (the "
              "growth starts next to the driven edge): a layout problem, not a time-step one.")
-    L.append("- Tip mode: the odd–even part of σ_yy ahead of the tip settles at about 0.15 of its "
-             "mean and does not grow after 2 t_c; the odd–even part of the opening velocity behind "
-             "the tip grows slowly towards 1 (the alternating part as large as the mean).")
+    h = cr.get("crack_half_10tc")
+    if h:
+        L.append(f"- Tip mode (Model H; docs/results/stability/tip_mode.md): the alternating part of "
+                 f"σ_yy within 4Δx of the tip is {h['ms2']:.3f} of the near-tip singular stress at "
+                 f"2 t_c and {h['ms10']:.3f} at 10 t_c, a slow growth with the load, no runaway; the "
+                 f"alternating part of the face opening velocity grows from {h['mo2']:.2f} to "
+                 f"{h['mo10']:.2f} of its smooth part.")
     L.append(f"\nStudy wall time: {wall:.0f} s.\n")
     L.append("Figures: stability_map.png, long_run_energy.png, crack_tip_mode.png.\n")
     with open(os.path.join(OUT, "stability.md"), "w") as f:

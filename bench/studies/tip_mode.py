@@ -6,8 +6,8 @@ and twenty-two under refinement, about 30 min on 2 cores, 22 of them the four ru
 
 Runs the Mode-I half model to 10 t_c (cases/stability/crack_half_10tc.toml) untreated and with
 the tip treatments named in RUNS (filters, [tip_faces]), and from their own output:
-- the time series of the alternating tip mode (sif.csv: tip_alt_stress, tip_alt_opening; the
-  older tip_mode_stress beside them) → tip_mode.csv, tip_mode.png (left, middle);
+- the time series of the alternating tip mode (sif.csv: tip_alt_stress, tip_alt_opening)
+  → tip_mode.csv, tip_mode.png (left, middle);
 - the change of K (stress fit) and K_J against the untreated run on [1.5, 3] t_c and their errors
   against 2 × Freund (summary.json) → printed table;
 - the high-pass σ_yy − ½(left + right neighbour) near the tip at 10 t_c (the last snapshot):
@@ -267,8 +267,8 @@ def main():
         rows.append((name, " ".join("--set " + s for s in sets), summary))
     base = series["untreated"]
     print("| run | alt σ_yy 3 t_c / 10 t_c | over K_J 3 / 10 t_c | alt opening 3 / 10 t_c | "
-          "old tip_mode_stress 10 t_c | max ΔK, ΔK_J on [1.5, 3] t_c | error vs Freund K / K_J |")
-    print("|---|---|---|---|---|---|---|")
+          "max ΔK, ΔK_J on [1.5, 3] t_c | error vs Freund K / K_J |")
+    print("|---|---|---|---|---|---|")
     for name, sets, summary in rows:
         s = series[name]
         dk, dkj = max_change(s, base), max_change(s, base, "K_J_normalised")
@@ -276,20 +276,20 @@ def main():
         print(f"| {name} (`{sets or 'none'}`) | {at(s, 'tip_alt_stress', 3):.4f} / "
               f"{at(s, 'tip_alt_stress', 10):.4f} | {at(s, 'tip_alt_stress_kj', 3):.4f} / "
               f"{at(s, 'tip_alt_stress_kj', 10):.4f} | {at(s, 'tip_alt_opening', 3):.3f} / "
-              f"{at(s, 'tip_alt_opening', 10):.3f} | {at(s, 'tip_mode_stress', 10):.3f} | "
+              f"{at(s, 'tip_alt_opening', 10):.3f} | "
               f"{dk:.2f} %, {dkj:.2f} % | {e['K_normalised']:.3f} % / {e['K_J_normalised']:.3f} % |")
 
     os.makedirs(OUT, exist_ok=True)
     with open(os.path.join(OUT, "tip_mode.csv"), "w", newline="") as f:
         wr = csv.writer(f)
         wr.writerow(["run", "t_over_tc", "K_normalised", "K_J_normalised", "tip_alt_stress",
-                     "tip_alt_opening", "tip_mode_stress", "near_tip_stress_normalised",
+                     "tip_alt_opening", "near_tip_stress_normalised",
                      "tip_alt_stress_kj"])
         for name, s in series.items():
             for k in range(0, len(s["t_over_tc"]), 5):
                 wr.writerow([name] + [f"{s[c][k]:.6g}" for c in
                                       ("t_over_tc", "K_normalised", "K_J_normalised",
-                                       "tip_alt_stress", "tip_alt_opening", "tip_mode_stress",
+                                       "tip_alt_stress", "tip_alt_opening",
                                        "near_tip_stress_normalised", "tip_alt_stress_kj")])
     fig, ax = plt.subplots(1, 3, figsize=(16, 4.5))
     for name, s in series.items():

@@ -33,8 +33,8 @@ std::size_t SifSampler::add_particle(int i) {
   return particles_.size() - 1;
 }
 
-// The stress fit's ligament particles (those in the window, and the first four ahead), and the
-// first four face positions behind the tip.
+// The stress fit's ligament particles (those in the window), and the first four face positions
+// behind the tip (the opening velocity is read at the first).
 SifSampler::Tip SifSampler::plan_stress_fit(const Scene& scene, const InitialState& init) {
   const SifOptions& o = scene.sif;
   Tip tip;
@@ -59,14 +59,8 @@ SifSampler::Tip SifSampler::plan_stress_fit(const Scene& scene, const InitialSta
   // The window is [r0, r1), to within 1e-6 Δx at both ends: a particle on an end is in (r0) or
   // out (r1) whatever the rounding of its position (a crack along y selects as one along x).
   const double eps = 1e-6 * scene.spacing();
-  for (const auto& [r, i] : ligament) {
-    const bool in_window = r >= o.window[0] - eps && r < o.window[1] - eps;
-    const bool near_tip = ahead_.size() < 4;
-    if (!in_window && !near_tip) continue;
-    const std::size_t k = add_particle(i);
-    if (in_window) fit_.emplace_back(k, r);
-    if (near_tip) ahead_.push_back(k);
-  }
+  for (const auto& [r, i] : ligament)
+    if (r >= o.window[0] - eps && r < o.window[1] - eps) fit_.emplace_back(add_particle(i), r);
   for (const auto& [key, ps] : behind) {
     if (faces_.size() == 4) break;
     Face f;
@@ -217,29 +211,12 @@ void SifSampler::fit_stress(const Fields& value, SifSample& s) const {
 // The tip modes and the opening velocity; returns |A| of the alternating σ_nn fit (Pa).
 double SifSampler::fit_tip_modes(const Fields& value, SifSample& s) const {
   const int sig = 2 + normal_stress_, vel = normal_axis_;
-  auto odd_even = [](const std::vector<double>& v) {
-    if (v.size() < 2) return 0.0;
-    double alt = 0, mean = 0;
-    for (std::size_t j = 0; j < v.size(); ++j) {
-      alt += (j % 2 ? -1.0 : 1.0) * v[j];
-      mean += std::abs(v[j]);
-    }
-    return mean > 0 ? std::abs(alt) / mean : 0.0;
-  };
   // (v_upper − v_lower)·n at a face position; one-sided: twice the face's velocity off the line.
   auto opening = [&](const Face& f) {
     const double vu = value(std::size_t(f.upper), vel);
     return opening_sign_ * (f.lower >= 0 ? vu - value(std::size_t(f.lower), vel) : 2 * body_side_ * vu);
   };
-  std::vector<double> st, op;
-  for (std::size_t k : ahead_) st.push_back(value(k, sig));
-  for (const Face& f : faces_) op.push_back(opening(f));
-  // The odd–even component of an even number of samples only (a trailing odd one would bias it).
-  if (st.size() % 2) st.pop_back();
-  if (op.size() % 2 && op.size() > 1) op.pop_back();
   double alt_amplitude = 0;  // |A| of the alternating σ_nn fit (Pa)
-  s.tip_mode_stress = odd_even(st);
-  s.tip_mode_opening = odd_even(op);
   {
     // Terms 1, 3, 5, 6 (terms 2 and 4 have no σ_nn: σ_xx = const, σ_xx ∝ x).
     constexpr int TERMS[4] = {1, 3, 5, 6};
@@ -279,7 +256,7 @@ double SifSampler::fit_tip_modes(const Fields& value, SifSample& s) const {
       s.tip_alt_opening = rms > 0 ? std::abs(c[0]) / rms : 0.0;
     }
   }
-  s.opening_velocity = op.empty() ? 0.0 : op.front();
+  s.opening_velocity = faces_.empty() ? 0.0 : opening(faces_.front());
   return alt_amplitude;
 }
 

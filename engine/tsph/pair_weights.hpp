@@ -1,9 +1,7 @@
 #pragma once
 // Per-pair operator weights between a target set and a source set (kernels/corrected_operators):
 // the neighbour list, a_J and g̃_J per pair, G per target. Computed once for fixed particles,
-// every step for moving ones. With PairStrategy::Recomputed / CellWalk (pair_sources.hpp) the
-// per-pair weights are not stored; the per-target corrections and the cell list are, and the
-// step kernels recompute the weights from them.
+// every step for moving ones.
 #include <Kokkos_Core.hpp>
 
 #include <climits>
@@ -23,31 +21,9 @@ struct PairWeights {
   Kokkos::View<Scalar*, MemorySpace> a;                   // per pair: value weight
   Kokkos::Array<Kokkos::View<Scalar*, MemorySpace>, Dim> g;  // per pair: corrected gradient weight
   Kokkos::Array<Kokkos::View<Scalar*, MemorySpace>, Dim> big_g;  // per target: G = Σ g̃
-  // What the recomputing strategies need (PairStrategy other than Cached): per-target
-  // corrections, the cell list, and the sets' positions and source volumes (shallow views).
-  PairStrategy strategy = PairStrategy::Cached;
-  Kokkos::View<TargetCorrection<Dim, Scalar>*, MemorySpace> corr;
-  CellWalker<Dim, Scalar, MemorySpace> walk;
-  Kokkos::Array<Kokkos::View<Scalar*, MemorySpace>, Dim> tgt, src;
-  Kokkos::View<Scalar*, MemorySpace> src_volume;
-  Scalar radius = 0;
 
-  CachedPairs<Dim, Scalar, MemorySpace> cached() const { return {list.offsets, list.indices, a, g}; }
-  RecomputeFrom<Dim, Scalar, MemorySpace> recompute_from() const {
-    return {tgt, src, src_volume, corr, CubicSpline<Dim, Scalar>(radius)};
-  }
-  RecomputedPairs<Dim, Scalar, MemorySpace> recomputed() const {
-    RecomputedPairs<Dim, Scalar, MemorySpace> p;
-    static_cast<RecomputeFrom<Dim, Scalar, MemorySpace>&>(p) = recompute_from();
-    p.off = list.offsets;
-    p.idx = list.indices;
-    return p;
-  }
-  CellWalkPairs<Dim, Scalar, MemorySpace> cell_walk() const {
-    CellWalkPairs<Dim, Scalar, MemorySpace> p;
-    static_cast<RecomputeFrom<Dim, Scalar, MemorySpace>&>(p) = recompute_from();
-    p.walk = walk;
-    return p;
+  CachedPairs<Dim, Scalar, MemorySpace> cached() const {
+    return {list.offsets, list.indices, a, g};
   }
 };
 
@@ -87,31 +63,21 @@ struct CrackVisibility {
 
 template <int Dim, class Scalar, class ExecSpace, class Visibility = AllVisible>
 WeightReport compute_pair_weights(
-    const ExecSpace& exec, const Kokkos::Array<Kokkos::View<Scalar*, typename ExecSpace::memory_space>, Dim>& tgt,
+    const ExecSpace& exec,
+    const Kokkos::Array<Kokkos::View<Scalar*, typename ExecSpace::memory_space>, Dim>& tgt,
     std::size_t n_targets,
     const Kokkos::Array<Kokkos::View<Scalar*, typename ExecSpace::memory_space>, Dim>& src,
-    const Kokkos::View<Scalar*, typename ExecSpace::memory_space>& src_volume, std::size_t n_sources,
-    Scalar radius, ValueRule rule, PairWeights<Dim, Scalar, typename ExecSpace::memory_space>& out,
-    const Visibility& visible = Visibility(), PairStrategy strategy = PairStrategy::Cached) {
+    const Kokkos::View<Scalar*, typename ExecSpace::memory_space>& src_volume,
+    std::size_t n_sources, Scalar radius, ValueRule rule,
+    PairWeights<Dim, Scalar, typename ExecSpace::memory_space>& out,
+    const Visibility& visible = Visibility()) {
   using Mem = typename ExecSpace::memory_space;
   Kokkos::Profiling::pushRegion("tsph::weights");
   CellList<Dim, Scalar, ExecSpace> cell_list;
   cell_list.build(exec, src, n_sources, radius);
   out.list = cell_list.query(exec, tgt, n_targets);
   const std::size_t pairs = out.list.pairs();
-  const bool per_pair = strategy == PairStrategy::Cached;
-  out.strategy = strategy;
-  out.tgt = tgt;
-  out.src = src;
-  out.src_volume = src_volume;
-  out.radius = radius;
-  out.walk = per_pair ? CellWalker<Dim, Scalar, Mem>{} : cell_list.visitor();
-  if (!per_pair && out.corr.extent(0) != n_targets)
-    out.corr = Kokkos::View<TargetCorrection<Dim, Scalar>*, Mem>("tsph::weights::correction", n_targets);
-  if (!per_pair) {
-    out.a = Kokkos::View<Scalar*, Mem>();
-    for (int d = 0; d < Dim; ++d) out.g[d] = Kokkos::View<Scalar*, Mem>();
-  } else if (out.a.extent(0) != pairs) {
+  if (out.a.extent(0) != pairs) {
     out.a = Kokkos::View<Scalar*, Mem>(Kokkos::view_alloc("tsph::weights::a", Kokkos::WithoutInitializing), pairs);
     for (int d = 0; d < Dim; ++d)
       out.g[d] = Kokkos::View<Scalar*, Mem>(Kokkos::view_alloc("tsph::weights::g", Kokkos::WithoutInitializing), pairs);
@@ -125,7 +91,6 @@ WeightReport compute_pair_weights(
   const auto wa = out.a;
   const auto wg = out.g;
   const auto bg = out.big_g;
-  const auto corr = out.corr;
   const auto vol = src_volume;
   Kokkos::View<int, Mem> first_singular("tsph::weights::first_singular");
   Kokkos::View<int, Mem> fallbacks("tsph::weights::fallbacks");
@@ -162,10 +127,6 @@ WeightReport compute_pair_weights(
         if (c.singular) Kokkos::atomic_fetch_min(&first_singular(), t);
         if (c.fpm_fallback) Kokkos::atomic_increment(&fallbacks());
         for (int d = 0; d < Dim; ++d) bg[d](t) = c.big_g[d];
-        if (!per_pair) {
-          corr(t) = c;
-          return;
-        }
         for (std::int64_t p = off(t); p < off(t + 1); ++p) {
           Scalar w, g[Dim], r[Dim], gt[Dim];
           pair_terms(p, w, g, r);

@@ -4,9 +4,7 @@
 //
 // Stress fit: K_app(r) = √(2πr)·σ_nn(tip + r·ahead) on the ligament particles with r in the
 // scene's window (metres), least-squares line, K = intercept at r = 0.
-// Tip mode: the odd–even component of σ_nn over the first four ligament particles ahead of the
-// tip, and of the face opening velocity over the first four face positions behind it, each
-// relative to the mean magnitude there.
+// Opening velocity: at the face position nearest to the tip.
 // Alternating tip mode, separated from the singular profile (least squares, lattice columns
 // c = round(along/Δx) from the tip, Δx the smallest spacing):
 //   stress: σ_nn at the real particles within 4Δx of the tip (not the tip, not the faces, where
@@ -48,8 +46,6 @@ struct SifSample {
   double opening_velocity = 0;  // at the face position nearest to the tip (m/s): the rate the
                                 // faces separate, (v_upper − v_lower)·n (one-sided: twice the
                                 // face's velocity away from the symmetry line), > 0 opening
-  double tip_mode_stress = 0;   // odd–even amplitude / mean |σ_nn|, ligament ahead of the tip
-  double tip_mode_opening = 0;  // odd–even amplitude / mean |opening velocity|, faces behind
   double k_j = 0;               // K from the domain J integral (Pa√m)
   double k_j_normalised = 0;    // K_J/(σ0√H)
   double tip_alt_stress = 0;    // alternating σ_nn amplitude / near-tip σ_nn (Williams fit)
@@ -109,7 +105,6 @@ class SifSampler {
   };
   std::vector<int> particles_;
   std::vector<std::pair<std::size_t, double>> fit_;  // (position in particles_, r)
-  std::vector<std::size_t> ahead_;
   std::vector<Face> faces_;
   struct Cell {
     int v[3];            // positions in particles_

@@ -59,6 +59,29 @@ Checkpoint checkpoint_of(const RunContext& run, const S& solver,
   return c;
 }
 
+/// What a failed moving-particle run with its own advection is told to try.
+inline std::string failure_advice(const Scene& scene, bool moving_geometry_failure) {
+  if (!moving_geometry_failure || scene.time.field_advection) return "";
+  return "; the particles move with their own velocities (time.advection = \"trapezoid\"), "
+         "which can carry an odd-even mode the stress does not see (near a clamped edge, "
+         "say): time.advection = \"field\" moves them with the velocity field the stress "
+         "sees (docs/scenes.md)";
+}
+
+/// The run's own figures in summary.json: steps, time, lengths and counts.
+template <class S>
+void add_run_figures(RunSummary& sum, const RunContext& run, const S& solver) {
+  sum.steps = solver.step_count();
+  sum.simulated_time_s = solver.time();
+  sum.extra.emplace_back("courant", run.courant);
+  sum.extra.emplace_back("min_spacing_m", run.init.shortest_spacing);
+  sum.extra.emplace_back("support_radius_m", run.scene.support_radius());
+  sum.extra.emplace_back("neighbour_pairs", double(solver.pair_count()));
+  sum.extra.emplace_back("fpm_fallbacks", double(solver.fpm_fallbacks()));
+  sum.extra.emplace_back("dropped_cells", double(run.init.mesh.dropped));
+  sum.extra.emplace_back("retriangulations", double(solver.retriangulations()));
+}
+
 template <int Dim, class Scalar, class Effects>
 RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   using Exec = DefaultExecSpace;
@@ -151,24 +174,11 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   } catch (const RunFailure& f) {
     progress.finish();
     sum.status = "failed";
-    sum.message = f.what();
-    if (Effects::moving_particles && !scene.time.field_advection && solver.step_count() > 0 &&
-        dynamic_cast<const GeometryFailure*>(&f) != nullptr)
-      sum.message +=
-          "; the particles move with their own velocities (time.advection = \"trapezoid\"), "
-          "which can carry an odd-even mode the stress does not see (near a clamped edge, "
-          "say): time.advection = \"field\" moves them with the velocity field the stress "
-          "sees (docs/scenes.md)";
+    sum.message =
+        f.what() + failure_advice(scene, Effects::moving_particles && solver.step_count() > 0 &&
+                                             dynamic_cast<const GeometryFailure*>(&f));
   }
-  sum.steps = solver.step_count();
-  sum.simulated_time_s = solver.time();
-  sum.extra.emplace_back("courant", time.courant);
-  sum.extra.emplace_back("min_spacing_m", init.shortest_spacing);
-  sum.extra.emplace_back("support_radius_m", scene.support_radius());
-  sum.extra.emplace_back("neighbour_pairs", double(solver.pair_count()));
-  sum.extra.emplace_back("fpm_fallbacks", double(solver.fpm_fallbacks()));
-  sum.extra.emplace_back("dropped_cells", double(init.mesh.dropped));
-  sum.extra.emplace_back("retriangulations", double(solver.retriangulations()));
+  add_run_figures(sum, run, solver);
   for (const auto& line : solver.log()) std::cerr << "tsph: " << line << "\n";
   for (const auto& o : observers) o->finish(solver, sum);
   Kokkos::fence();

@@ -22,9 +22,9 @@ class SifSeries : public Observer<Solver> {
         sampler_(run.scene, run.init),
         view_(device_indices<typename Solver::Mem>("tsph::sif", sampler_.particles())),
         series_{"sif",
-                {"t", "t_over_tc", "K", "K_normalised", "fit_residual", "opening_velocity",
-                 "tip_mode_stress", "tip_mode_opening", "K_J", "K_J_normalised", "tip_alt_stress",
-                 "tip_alt_opening", "near_tip_stress_normalised", "tip_alt_stress_kj"},
+                {"t", "t_over_tc", "K", "K_normalised", "fit_residual", "opening_velocity", "K_J",
+                 "K_J_normalised", "tip_alt_stress", "tip_alt_opening",
+                 "near_tip_stress_normalised", "tip_alt_stress_kj"},
                 {}} {}
 
   void start(const Solver& s) override {
@@ -39,8 +39,7 @@ class SifSeries : public Observer<Solver> {
       for (const char* k : {"K", "K_J"}) freund_errors(k, sum);
     if (series_.rows.empty()) return;
     const auto& last = series_.rows.back();
-    for (const char* c : {"tip_mode_stress", "tip_mode_opening", "tip_alt_stress",
-                          "tip_alt_opening", "tip_alt_stress_kj"})
+    for (const char* c : {"tip_alt_stress", "tip_alt_opening", "tip_alt_stress_kj"})
       sum.extra.emplace_back(std::string(c) + "_final", last[series_.column(c)]);
     sum.extra.emplace_back("sif_fit_points", double(sampler_.fit_points()));
     sum.extra.emplace_back("j_integral_cells", double(sampler_.j_cells()));
@@ -62,8 +61,8 @@ class SifSeries : public Observer<Solver> {
     // gather() returns LayoutRight rows on the host: particle k, field f at k * stride + f.
     const SifSample x = sampler_.evaluate(rows, int(g.extent(1)), s.time());
     series_.add({s.time(), s.time() / sampler_.t_c(), x.k, x.k_normalised, x.fit_residual,
-                 x.opening_velocity, x.tip_mode_stress, x.tip_mode_opening, x.k_j, x.k_j_normalised,
-                 x.tip_alt_stress, x.tip_alt_opening, x.near_tip_stress, x.tip_alt_stress_kj});
+                 x.opening_velocity, x.k_j, x.k_j_normalised, x.tip_alt_stress, x.tip_alt_opening,
+                 x.near_tip_stress, x.tip_alt_stress_kj});
   }
   /// Normalised K (`k` = "K": the stress fit, "K_J": the J integral) against multiplier ×
   /// Freund on the scene's t/t_c window.

@@ -233,9 +233,7 @@ double max_rotation(const State& st, bool axis_traction_only = false) {
   if constexpr (State::Dim == 1) {
     return 0;
   } else {
-    return with_pairs(st.strategy, st.to_real, [&](const auto& pairs) {
-      return max_rotation_with(st, pairs, axis_traction_only);
-    });
+    return max_rotation_with(st, st.to_real.cached(), axis_traction_only);
   }
 }
 

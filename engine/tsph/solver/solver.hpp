@@ -61,22 +61,14 @@ void upload_particles(State& st, const InitialState& init) {
 }
 
 /// A solver state set up for a scene: material law, support, value rules, particles, cells,
-/// prescriptions, geometry, weights and the treatments' plans. `strategy`: how the step
-/// kernels get their pairs (pair_sources.hpp); the default is the fastest measured
-/// (docs/results/benchmarks.md), the others are there for the benchmarks and their tests.
+/// prescriptions, geometry, weights and the treatments' plans. `strategy`: the step kernels'
+/// loop policy (pair_sources.hpp); the default is the fastest measured on the host
+/// (docs/results/benchmarks.md).
 template <class State>
 State make_state(const Scene& scene, const InitialState& init, double dt,
                  typename State::ExecSpace exec = {}, LoopStrategy strategy = {}) {
   using Scalar = typename State::Scalar;
   constexpr int Dim = State::Dim;
-  if (strategy.pairs != PairStrategy::Cached && (!scene.cracks.empty() || scene.tip_filter.enabled))
-    throw std::invalid_argument(std::string("make_state: pairs = ") + to_string(strategy.pairs) +
-                                " does not support cracks or a tip filter (they read the "
-                                "stored weights); use pairs = cached");
-  if (strategy.pairs == PairStrategy::CellWalk && strategy.policy == LoopPolicy::Team)
-    throw std::invalid_argument(
-        "make_state: the team policy splits a target's pair range over "
-        "vector lanes; pairs = cell-walk has no pair range");
   State s;
   s.scene = scene;
   s.exec = exec;
@@ -160,7 +152,7 @@ class Solver {
 
   Solver(const Scene& scene, const InitialState& init, double dt, ExecSpace exec = ExecSpace())
       : s_(make_state<State>(scene, init, dt, exec)) {}
-  /// A state set up otherwise (make_state with another pair strategy).
+  /// A state set up otherwise (make_state with another loop policy).
   explicit Solver(State state) : s_(std::move(state)) {}
 
   /// One time step tⁿ → tⁿ⁺¹.

@@ -12,20 +12,6 @@
 
 namespace tsph {
 
-/// Calls f(pairs) with the pair source of `strategy` (pair_sources.hpp).
-template <class Weights, class F>
-decltype(auto) with_pairs(const LoopStrategy& strategy, const Weights& w, F&& f) {
-  switch (strategy.pairs) {
-    case PairStrategy::Recomputed:
-      return f(w.recomputed());
-    case PairStrategy::CellWalk:
-      return f(w.cell_walk());
-    case PairStrategy::Cached:
-      break;
-  }
-  return f(w.cached());
-}
-
 template <class State, class Pairs, class Add, class Finish>
 void for_targets_with(const State& s, const char* name, const Pairs& pairs, std::size_t n,
                       const Add& add, const Finish& finish) {
@@ -33,27 +19,23 @@ void for_targets_with(const State& s, const char* name, const Pairs& pairs, std:
   using ExecSpace = typename State::ExecSpace;
   constexpr int Dim = State::Dim;
   using Sums = PairSums<Dim, Scalar>;
-  if constexpr (Pairs::has_range) {
-    if (s.strategy.policy == LoopPolicy::Team) {
-      using Policy = Kokkos::TeamPolicy<ExecSpace>;
-      const int lanes = std::min(32, Policy::vector_length_max());
-      Kokkos::parallel_for(
-          name, Policy(s.exec, int(n), 1, lanes),
-          KOKKOS_LAMBDA(const typename Policy::member_type& m) {
-            const int t = m.league_rank();
-            const auto T = pairs.target(t);
-            Sums sums;
-            Kokkos::parallel_reduce(
-                Kokkos::ThreadVectorRange(m, pairs.begin(t), pairs.end(t)),
-                [&](const std::int64_t p, Sums& acc) {
-                  pairs.pair(T, p,
-                             [&](int j, Scalar a, const Scalar(&g)[Dim]) { add(acc, j, a, g); });
-                },
-                sums);
-            Kokkos::single(Kokkos::PerThread(m), [&]() { finish(t, sums); });
-          });
-      return;
-    }
+  if (s.strategy.policy == LoopPolicy::Team) {
+    using Policy = Kokkos::TeamPolicy<ExecSpace>;
+    const int lanes = std::min(32, Policy::vector_length_max());
+    Kokkos::parallel_for(
+        name, Policy(s.exec, int(n), 1, lanes),
+        KOKKOS_LAMBDA(const typename Policy::member_type& m) {
+          const int t = m.league_rank();
+          Sums sums;
+          Kokkos::parallel_reduce(
+              Kokkos::ThreadVectorRange(m, pairs.begin(t), pairs.end(t)),
+              [&](const std::int64_t p, Sums& acc) {
+                pairs.pair(p, [&](int j, Scalar a, const Scalar(&g)[Dim]) { add(acc, j, a, g); });
+              },
+              sums);
+          Kokkos::single(Kokkos::PerThread(m), [&]() { finish(t, sums); });
+        });
+    return;
   }
   Kokkos::parallel_for(
       name, Kokkos::RangePolicy<ExecSpace>(s.exec, 0, n), KOKKOS_LAMBDA(const int t) {
@@ -64,12 +46,11 @@ void for_targets_with(const State& s, const char* name, const Pairs& pairs, std:
 }
 
 /// Runs add over every pair of every target of `w`, then finish per target, with the state's
-/// pair source and loop policy.
+/// loop policy.
 template <class State, class Weights, class Add, class Finish>
 void for_targets(const State& s, const char* name, const Weights& w, std::size_t n, const Add& add,
                  const Finish& finish) {
-  with_pairs(s.strategy, w,
-             [&](const auto& pairs) { for_targets_with(s, name, pairs, n, add, finish); });
+  for_targets_with(s, name, w.cached(), n, add, finish);
 }
 
 template <class State, class Set>
@@ -92,11 +73,11 @@ void weights_with(State& s, const VisV& vis_v, const VisR& vis_r) {
   check_weights(s,
                 compute_pair_weights<Dim, Scalar>(
                     s.exec, s.virt.positions(), s.virt.size(), s.real.positions(), s.real.volume(),
-                    s.real.size(), s.radius, s.virtual_rule, s.to_virtual, vis_v, s.strategy.pairs),
+                    s.real.size(), s.radius, s.virtual_rule, s.to_virtual, vis_v),
                 s.virt, "virtual");
   const auto r = compute_pair_weights<Dim, Scalar>(
       s.exec, s.real.positions(), s.real.size(), s.virt.positions(), s.virt.volume(), s.virt.size(),
-      s.radius, s.real_rule, s.to_real, vis_r, s.strategy.pairs);
+      s.radius, s.real_rule, s.to_real, vis_r);
   check_weights(s, r, s.real, "real");
   s.fpm_fallbacks = r.fpm_fallbacks;
 }
