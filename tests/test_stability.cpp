@@ -284,23 +284,54 @@ TEST(UnevenParticles, JitteredPlate) {
   }
 }
 
+/// The first warning of `s` that starts with `prefix` ("" when none).
+std::string warning(const tsph::RunSummary& s, const std::string& prefix) {
+  for (const auto& w : s.warnings)
+    if (w.rfind(prefix, 0) == 0) return w;
+  return "";
+}
+
 TEST(UnevenParticles, JitteredPlateUnstableLayoutIsCaught) {
   // Failure shown: the same plate with seed 2 (jitter 0.1) is unstable at any Courant number
-  // tried: total energy 3.6 E_in at 45.6 ms with C = 0.8, 1.08 E_in with C = 0.4, growing
-  // exponentially from a particle next to the driven left edge (real particle 288, initially at
-  // (0.023, 0.177)). Run to 0.2 s the runaway-energy guard stops it: measured at step 670 of
-  // 2191 (892.7 J/m against 10 × (2.45 + 81.7 done by the driven edge); the earlier
-  // velocity-scale bound: step 1040). Asserted: status "failed" with the guard's message, and more than E_in before that
-  // (the 45.6 ms run: energy at the end > 1.5 E_in). When the instability is cured, this test
-  // fails and should become a stability test.
-  const auto r = plane_wave({"particles.jitter=0.1", "particles.seed=2"}, "plate_j0.1_seed2");
-  ASSERT_EQ(r.summary.status, "ok") << r.summary.message;
-  EXPECT_GT(r.energy.end, 1.5 * r.energy.e_in);
-  const auto scene = tsph::load_scene(
-      scene_path("plane_wave"), {"particles.jitter=0.1", "particles.seed=2", "time.end_s=0.2"});
-  const auto s = run(scene, "plate_j0.1_seed2_long");
+  // tried, growing exponentially from a particle next to the driven left edge (real particle 57,
+  // initially at (0.023, 0.177)). Before the energy-gain guard this 45.6 ms run ended "ok" with
+  // 3.6 E_in, and only a 0.2 s run tripped the tenfold bound (step 670). Measured now: the gain
+  // (E − E(0) − W) / (E(0) + W⁺) passes 10 % at step 500 (12.8 %, warned) and 25 % at step 520
+  // (28.6 %, stopped), of 590. When the instability is cured, this test fails and should become
+  // a stability test.
+  const auto s =
+      run(tsph::load_scene(scene_path("plane_wave"), {"particles.jitter=0.1", "particles.seed=2"}),
+          "plate_j0.1_seed2");
   EXPECT_EQ(s.status, "failed");
   EXPECT_NE(s.message.find("runaway energy"), std::string::npos) << s.message;
+  EXPECT_NE(s.message.find("(the guard stops at 25 %)"), std::string::npos) << s.message;
+  EXPECT_NE(s.message.find("real particle 57 at (0.023180, 0.176714)"), std::string::npos)
+      << s.message;
+  EXPECT_NE(warning(s, "energy gain at step").find("the run stops if it reaches 25 %"),
+            std::string::npos);
+}
+
+TEST(EnergyGain, NearlyIncompressiblePlaneWaveIsStopped) {
+  // The plane wave (plane_wave.toml, κ = 2.4) at C = 0.8, below the limit 0.8313 measured at
+  // ν = 0.25, with ν = 0.45, 0.49 and 0.4999999: each gains energy it was not given,
+  // exponentially. Before the energy-gain guard ν = 0.45 ended "ok" 84 % above E(0) + W and
+  // ν = 0.4999999 gained 44 % in 0.1 ms, also "ok". Measured now: warned at step 720 / 750 / 1130
+  // (10.5 / 10.3 / 10.2 %), stopped at step 800 / 860 / 1220 (26.4 / 26.1 / 25.3 %). The scene as
+  // it is (ν = 0.25) gains at most 2.8 % (the discrete energy against the work, while the front
+  // is in the strip) and completes with no warning.
+  for (const char* nu : {"0.45", "0.49", "0.4999999"}) {
+    const auto s =
+        run(tsph::load_scene(scene_path("plane_wave"),
+                             {std::string("material.poisson_ratio=") + nu, "time.courant=0.8"}),
+            std::string("plane_wave_nu") + nu);
+    std::printf("[ measured ] plane wave ν = %s: %s at step %ld\n", nu, s.status.c_str(), s.steps);
+    EXPECT_EQ(s.status, "failed") << nu;
+    EXPECT_NE(s.message.find("runaway energy"), std::string::npos) << s.message;
+    EXPECT_FALSE(warning(s, "energy gain at step").empty()) << nu;
+  }
+  const auto ok = run(tsph::load_scene(scene_path("plane_wave")), "plane_wave_nu0.25");
+  EXPECT_EQ(ok.status, "ok") << ok.message;
+  EXPECT_TRUE(warning(ok, "energy gain").empty()) << warning(ok, "energy gain");
 }
 
 TEST(UnevenParticles, CompactStencilOnJitterIsCaught) {

@@ -179,6 +179,8 @@ TEST(StepMatrix, CantileverLongRunGrowsAtTheTopOddModesRate) {
   const double predicted = growth_per_s(top_eigenvalue(a_odd), m.dt);
 
   tsph::RunOptions o;
+  // Followed to 10 E(0), past the default stop at a 25 % gain: the fit needs the mode to dominate.
+  o.energy_gain_stop = 9;
   o.out_dir = (fs::path(TSPH_BINARY_DIR) / "step_matrix_out" / "long").string();
   fs::remove_all(o.out_dir);
   const tsph::RunSummary r = tsph::run_scene(

@@ -26,6 +26,9 @@ struct RunOptions {
   /// its outputs, and returns with status "interrupted".
   const volatile std::sig_atomic_t* interrupt = nullptr;
   int guard_every = 0;         // steps between blow-up checks (0: the scene's output.guard_every)
+  // The energy gain (E − E(0) − W) / (E(0) + W⁺) at which the guard stops the run (docs/method.md
+  // §11); a study that follows a growing mode further raises it.
+  double energy_gain_stop = 0.25;
   long checkpoint_every = 0;   // steps between checkpoints (0: none)
   std::string scene_text;      // stored in checkpoints, so a resume needs no scene file
   std::vector<std::string> overrides;

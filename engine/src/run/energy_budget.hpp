@@ -3,6 +3,8 @@
 // boundaries did (energy.csv), and the runaway-energy guard that reads them (docs/method.md §7).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include "observer.hpp"
 #include "series.hpp"
@@ -11,20 +13,23 @@
 
 namespace tsph::detail {
 
-/// Runaway bound: the total energy may reach ENERGY_FACTOR × (initial energy + the work the
-/// boundaries did, counted unsigned), where the boundaries' work is known.
-constexpr double ENERGY_FACTOR = 10;
-/// Where it is not (a prescribed particle off the outline), the bound of a body moving
-/// VELOCITY_FACTOR times the scene's velocity scale everywhere.
+/// Energy gain: E − (E(0) + W), the energy the run has that it was neither given at the start
+/// nor by its boundaries, over E(0) + W⁺ (W⁺ = ∫|P| dt, the unsigned work). A stable scheme
+/// dissipates, so the gain stays ≤ 0 up to the error of the discrete energy (at most +4.4 %,
+/// transiently, over the scenes of cases/ and tests/scenes; bench/same_outputs.sh runs them).
+/// Above GAIN_WARN the run is warned, once; above RunOptions::energy_gain_stop (25 %) it is
+/// stopped.
+constexpr double GAIN_WARN = 0.10;
+/// Where the boundaries' work is not known (a prescribed particle off the outline), the bound
+/// of a body moving VELOCITY_FACTOR times the scene's velocity scale everywhere.
 constexpr double VELOCITY_FACTOR = 100;
 
-// A stable run has E(t) = E(0) + W(t) up to the scheme's error, so E ≤ E(0) + W⁺ with the
-// unsigned work W⁺ = ∫ |P| dt; the guard allows ENERGY_FACTOR times that, and an unstable mode,
-// growing exponentially, crosses it within a few dozen steps. W is the work of the tractions on
-// the outline and the crack faces (P = boundary_power(), trapezoid rule, every step): a particle
-// with prescribed values inside the body (a driven inclusion) does work that W misses, and there
-// the bound falls back to VELOCITY_FACTOR² × the kinetic energy of the whole body moving at the
-// scene's velocity scale (its largest initial or prescribed velocity, or stress / (ρc)).
+// W is the work of the tractions on the outline and the crack faces (P = boundary_power(),
+// trapezoid rule, every step). An unstable mode, growing exponentially, crosses the stop within
+// a few dozen steps of showing, and long before the geometry breaks. A particle with prescribed
+// values inside the body (a driven inclusion) does work that W misses; there the guard falls back
+// to VELOCITY_FACTOR² × the kinetic energy of the whole body moving at the scene's velocity scale
+// (its largest initial or prescribed velocity, or stress / (ρc)).
 template <class Solver>
 class EnergyBudget : public Observer<Solver> {
  public:
@@ -60,22 +65,31 @@ class EnergyBudget : public Observer<Solver> {
   }
   void check(const Solver& s) override {
     const auto [k, e] = s.energy();
-    const double bound =
-        interior_prescribed_ > 0 ? velocity_bound_ : ENERGY_FACTOR * (work_.e0 + work_.w_abs);
-    if (!(k + e > bound)) return;
-    const auto [i, ei] = s.most_energetic();
-    const std::string why = interior_prescribed_ > 0
-                                ? "the velocity-scale bound " + std::to_string(bound)
-                                : "the bound " + std::to_string(bound) + " = " +
-                                      std::to_string(int(ENERGY_FACTOR)) + " × (initial energy " +
-                                      std::to_string(work_.e0) + " + work done by the boundaries " +
-                                      std::to_string(work_.w_abs) + ")";
-    throw RunFailure("runaway energy at step " + std::to_string(s.step_count()) +
-                     " (t = " + std::to_string(s.time()) + " s): total energy " +
-                     std::to_string(k + e) + " exceeds " + why + "; largest at real particle " +
-                     std::to_string(i) + " at (" + std::to_string(run_.init.x[i]) + ", " +
-                     std::to_string(run_.init.y[i]) + ") initially, with energy " +
-                     std::to_string(ei) + ". " + runaway_advice(run_.scene, run_.courant));
+    const double total = k + e;
+    if (interior_prescribed_ > 0) {
+      if (total > velocity_bound_ || !std::isfinite(total))
+        stop(s, total, "the velocity-scale bound " + std::to_string(velocity_bound_));
+      return;
+    }
+    const double scale = work_.e0 + work_.w_abs, excess = total - work_.e0 - work_.w;
+    if (excess <= GAIN_WARN * scale) return;
+    const double gain = scale > 0 ? excess / scale : HUGE_VAL;
+    const std::string what = "the initial energy " + std::to_string(work_.e0) +
+                             " plus the work done by the boundaries " + std::to_string(work_.w) +
+                             " by " + percent(gain) +
+                             " of E(0) + ∫|P| dt = " + std::to_string(scale);
+    const double gain_stop = run_.options.energy_gain_stop;
+    if (gain > gain_stop || !std::isfinite(gain))
+      stop(s, total, what + " (the guard stops at " + percent(gain_stop) + ")");
+    if (gain_warned_) return;
+    gain_warned_ = true;
+    const auto i = s.most_energetic().first;
+    run_.warnings.push_back("energy gain at step " + std::to_string(s.step_count()) +
+                            " (t = " + std::to_string(s.time()) + " s): total energy " +
+                            std::to_string(total) + " exceeds " + what +
+                            ", largest at real particle " + std::to_string(i) + " at " +
+                            initial_position(i) + " initially; the run stops if it reaches " +
+                            percent(gain_stop) + ". " + runaway_advice(run_.scene, run_.courant));
   }
   void sample(const Solver& s) override {
     const long every = run_.scene.output.energy_every;
@@ -85,6 +99,7 @@ class EnergyBudget : public Observer<Solver> {
   void save(Checkpoint& c) const override {
     series_.save(c);
     c.reals["run.boundary_work"] = {work_.w, work_.w_abs, work_.p, work_.t, work_.e0};
+    c.integers["run.energy_gain_warned"] = {gain_warned_ ? 1 : 0};
   }
   void restore(const Checkpoint& c) override {
     series_.restore(c);
@@ -92,9 +107,27 @@ class EnergyBudget : public Observer<Solver> {
     if (w.size() != 5)
       throw CheckpointError("the checkpoint does not fit this scene: run.boundary_work");
     work_ = {w[0], w[1], w[2], w[3], w[4]};
+    const auto it = c.integers.find("run.energy_gain_warned");
+    gain_warned_ = it != c.integers.end() && !it->second.empty() && it->second[0] != 0;
   }
 
  private:
+  [[noreturn]] void stop(const Solver& s, double total, const std::string& bound) const {
+    const auto [i, ei] = s.most_energetic();
+    throw RunFailure("runaway energy at step " + std::to_string(s.step_count()) +
+                     " (t = " + std::to_string(s.time()) + " s): total energy " +
+                     std::to_string(total) + " exceeds " + bound + "; largest at real particle " +
+                     std::to_string(i) + " at " + initial_position(i) + " initially, with energy " +
+                     std::to_string(ei) + ". " + runaway_advice(run_.scene, run_.courant));
+  }
+  std::string initial_position(std::size_t i) const {
+    return "(" + std::to_string(run_.init.x[i]) + ", " + std::to_string(run_.init.y[i]) + ")";
+  }
+  static std::string percent(double f) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.3g %%", 100 * f);
+    return b;
+  }
   void take(const Solver& s) {
     const auto [k, e] = s.energy();
     series_.add({s.time(), k, e, k + e, work_.w});
@@ -121,6 +154,7 @@ class EnergyBudget : public Observer<Solver> {
   Series series_;
   std::size_t interior_prescribed_ = 0;
   double velocity_bound_ = 0;
+  bool gain_warned_ = false;
   struct Work {
     double w = 0, w_abs = 0, p = 0, t = 0, e0 = 0;  // W, W⁺, the last P and its time, E(0)
   } work_;
