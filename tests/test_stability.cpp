@@ -167,10 +167,9 @@ TEST(LongRun, WideSupportInsideVonNeumannLimitIsCaught) {
   // Failure shown: with fixed ends, κ = 2.4 is not stable up to its 1D von Neumann limit 1.392
   // (docs/method.md §7, an infinite lattice). Measured, N = 51: at C = 1.0 the energy outside the
   // first mode grows exponentially (2.5e-8 E(0) at 100 periods, 1.4e-6 at 200, 4.2e-3 at 400, mode
-  // 7, about 4e-4 per step; `./tsph study stability`, long_run_energy.csv); at C = 1.1 the runaway
-  // guard (10 × (E(0) + boundary work); the fixed ends do none) stops the run at step 5380, at
-  // C = 1.2 at step 1300, at C = 1.3 at step 510 (the earlier velocity-scale bound: 7050, 1700,
-  // 670). Asserted:
+  // 7, about 4e-4 per step; `./tsph study stability`, long_run_energy.csv); at C = 1.2 the energy
+  // guard (energy created beyond 25 % of E(0); the fixed ends do no work) stops the run at step
+  // 1110 (the earlier tenfold bound: 1300). Asserted:
   // C = 1.2 fails (status "failed", guard message) within 100 periods (8334 steps).
   // allow_unstable: the engine refuses C above its measured limit (1.02 at κ = 2.4).
   const auto scene = tsph::load_scene(
@@ -191,8 +190,9 @@ TEST(SmallCourant, BreathingDiskRunsAwayWhenTheTimeStepIsSmall) {
   // 5, κ = 1.8, its traction-free rim) at rest in space, breathing (v = 10 s⁻¹ · x, σ = 0), fixed
   // particles, over 0.314 s (about 1700 radial transits): stable at C = 0.8 (the measured limit
   // for κ = 1.8 in 2D is 0.9725), but at C = 0.1 a mode next to r = 0.4 m grows until the
-  // runaway guard stops the run (measured: step 50080, t = 0.1785 s, particle 50 at (0.354,
-  // 0.186)); C = 0.2–0.5 complete. With moving particles, C = 0.2 runs away too
+  // energy guard stops the run: the energy created since the lowest E − W (step 31500) reaches
+  // 25 % of E(0) at step 38970, t = 0.1389 s (the earlier tenfold bound: step 50080). With moving
+  // particles, C = 0.2 runs away too
   // (docs/results/stability/stability.md, small Courant numbers). The guard then advises raising C.
   const std::vector<std::string> common{
       "particles.rings=5", "effects=[]", "time.end_s=0.31416",
@@ -293,22 +293,24 @@ std::string warning(const tsph::RunSummary& s, const std::string& prefix) {
 
 TEST(UnevenParticles, JitteredPlateUnstableLayoutIsCaught) {
   // Failure shown: the same plate with seed 2 (jitter 0.1) is unstable at any Courant number
-  // tried, growing exponentially from a particle next to the driven left edge (real particle 57,
-  // initially at (0.023, 0.177)). Before the energy-gain guard this 45.6 ms run ended "ok" with
-  // 3.6 E_in, and only a 0.2 s run tripped the tenfold bound (step 670). Measured now: the gain
-  // (E − E(0) − W) / (E(0) + W⁺) passes 10 % at step 500 (12.8 %, warned) and 25 % at step 520
-  // (28.6 %, stopped), of 590. When the instability is cured, this test fails and should become
-  // a stability test.
+  // tried, growing exponentially next to the driven left edge. Before the energy guards this
+  // 45.6 ms run ended "ok" with 3.6 E_in, and only a 0.2 s run tripped the tenfold bound (step
+  // 670). Measured now: the gain (E − E(0) − W) / (E(0) + W⁺) passes 10 % at step 500 (12.8 %,
+  // warned); at step 510 the energy created since the lowest E − W (step 320) is 29.5 % of
+  // E(0) + W⁺ and the run stops, naming real particle 65 at (0, 0.2). When the instability is
+  // cured, this test fails and should become a stability test.
   const auto s =
       run(tsph::load_scene(scene_path("plane_wave"), {"particles.jitter=0.1", "particles.seed=2"}),
           "plate_j0.1_seed2");
   EXPECT_EQ(s.status, "failed");
   EXPECT_NE(s.message.find("runaway energy"), std::string::npos) << s.message;
   EXPECT_NE(s.message.find("(the guard stops at 25 %)"), std::string::npos) << s.message;
-  EXPECT_NE(s.message.find("real particle 57 at (0.023180, 0.176714)"), std::string::npos)
+  EXPECT_NE(s.message.find("plus the work done by the boundaries since by"), std::string::npos)
       << s.message;
-  EXPECT_NE(warning(s, "energy gain at step").find("the run stops if it reaches 25 %"),
-            std::string::npos);
+  EXPECT_NE(s.message.find("largest at real particle"), std::string::npos) << s.message;
+  EXPECT_NE(
+      warning(s, "energy gain at step").find("the run stops if the energy it creates reaches 25 %"),
+      std::string::npos);
 }
 
 TEST(EnergyGain, NearlyIncompressiblePlaneWaveIsStopped) {
@@ -316,7 +318,8 @@ TEST(EnergyGain, NearlyIncompressiblePlaneWaveIsStopped) {
   // ν = 0.25, with ν = 0.45, 0.49 and 0.4999999: each gains energy it was not given,
   // exponentially. Before the energy-gain guard ν = 0.45 ended "ok" 84 % above E(0) + W and
   // ν = 0.4999999 gained 44 % in 0.1 ms, also "ok". Measured now: warned at step 720 / 750 / 1130
-  // (10.5 / 10.3 / 10.2 %), stopped at step 800 / 860 / 1220 (26.4 / 26.1 / 25.3 %). The scene as
+  // (10.5 / 10.3 / 10.2 %), stopped at step 780 / 850 / 1220 (created since the lowest E − W:
+  // 27.4 / 27.2 / 25.3 % of E(0) + W⁺). The scene as
   // it is (ν = 0.25) gains at most 2.8 % (the discrete energy against the work, while the front
   // is in the strip) and completes with no warning.
   for (const char* nu : {"0.45", "0.49", "0.4999999"}) {

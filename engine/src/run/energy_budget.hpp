@@ -17,8 +17,12 @@ namespace tsph::detail {
 /// nor by its boundaries, over E(0) + W⁺ (W⁺ = ∫|P| dt, the unsigned work). A stable scheme
 /// dissipates, so the gain stays ≤ 0 up to the error of the discrete energy (at most +4.4 %,
 /// transiently, over the scenes of cases/ and tests/scenes; bench/same_outputs.sh runs them).
-/// Above GAIN_WARN the run is warned, once; above RunOptions::energy_gain_stop (25 %) it is
-/// stopped.
+/// Above GAIN_WARN the run is warned, once.
+/// The same budget holds on every interval: E(t) − W(t) never rises above its value at an
+/// earlier guard step. The energy created since the lowest E − W so far, over the same scale,
+/// stops the run above RunOptions::energy_gain_stop (25 %). It is the gain when that lowest
+/// point is the start, and it also sees a mode that regrows after the motion has decayed (at
+/// most 9.5 % on the scenes above: the discrete energy dips while a wave front is being driven).
 constexpr double GAIN_WARN = 0.10;
 /// Where the boundaries' work is not known (a prescribed particle off the outline), the bound
 /// of a body moving VELOCITY_FACTOR times the scene's velocity scale everywhere.
@@ -54,6 +58,7 @@ class EnergyBudget : public Observer<Solver> {
     work_.t = s.time();
     const auto [k0, e0] = s.energy();
     work_.e0 = k0 + e0;
+    low_ = {work_.e0, s.time(), s.step_count()};
     take(s);
   }
   void advance(const Solver& s) override {
@@ -71,25 +76,39 @@ class EnergyBudget : public Observer<Solver> {
         stop(s, total, "the velocity-scale bound " + std::to_string(velocity_bound_));
       return;
     }
-    const double scale = work_.e0 + work_.w_abs, excess = total - work_.e0 - work_.w;
+    const double scale = work_.e0 + work_.w_abs, budget = total - work_.w;
+    if (!(budget >= low_.e_minus_w)) {  // a new lowest point (NaN: stopped below)
+      if (std::isfinite(budget)) low_ = {budget, s.time(), s.step_count()};
+    }
+    const double created = budget - low_.e_minus_w, gain_stop = run_.options.energy_gain_stop;
+    if (!(created <= gain_stop * scale)) {
+      const std::string since =
+          low_.step == 0 ? "the initial energy " + std::to_string(work_.e0) +
+                               " plus the work done by the boundaries " + std::to_string(work_.w)
+                         : "its energy at step " + std::to_string(low_.step) +
+                               " (t = " + std::to_string(low_.t) +
+                               " s) plus the work done by the boundaries since";
+      stop(s, total,
+           since + " by " + percent(scale > 0 ? created / scale : HUGE_VAL) +
+               " of E(0) + ∫|P| dt = " + std::to_string(scale) + " (the guard stops at " +
+               percent(gain_stop) + ")");
+    }
+    const double excess = total - work_.e0 - work_.w;
     if (excess <= GAIN_WARN * scale) return;
     const double gain = scale > 0 ? excess / scale : HUGE_VAL;
     const std::string what = "the initial energy " + std::to_string(work_.e0) +
                              " plus the work done by the boundaries " + std::to_string(work_.w) +
                              " by " + percent(gain) +
                              " of E(0) + ∫|P| dt = " + std::to_string(scale);
-    const double gain_stop = run_.options.energy_gain_stop;
-    if (gain > gain_stop || !std::isfinite(gain))
-      stop(s, total, what + " (the guard stops at " + percent(gain_stop) + ")");
     if (gain_warned_) return;
     gain_warned_ = true;
     const auto i = s.most_energetic().first;
-    run_.warnings.push_back("energy gain at step " + std::to_string(s.step_count()) +
-                            " (t = " + std::to_string(s.time()) + " s): total energy " +
-                            std::to_string(total) + " exceeds " + what +
-                            ", largest at real particle " + std::to_string(i) + " at " +
-                            initial_position(i) + " initially; the run stops if it reaches " +
-                            percent(gain_stop) + ". " + runaway_advice(run_.scene, run_.courant));
+    run_.warnings.push_back(
+        "energy gain at step " + std::to_string(s.step_count()) +
+        " (t = " + std::to_string(s.time()) + " s): total energy " + std::to_string(total) +
+        " exceeds " + what + ", largest at real particle " + std::to_string(i) + " at " +
+        initial_position(i) + " initially; the run stops if the energy it creates reaches " +
+        percent(gain_stop) + ". " + runaway_advice(run_.scene, run_.courant));
   }
   void sample(const Solver& s) override {
     const long every = run_.scene.output.energy_every;
@@ -100,6 +119,7 @@ class EnergyBudget : public Observer<Solver> {
     series_.save(c);
     c.reals["run.boundary_work"] = {work_.w, work_.w_abs, work_.p, work_.t, work_.e0};
     c.integers["run.energy_gain_warned"] = {gain_warned_ ? 1 : 0};
+    c.reals["run.energy_low"] = {low_.e_minus_w, low_.t, double(low_.step)};
   }
   void restore(const Checkpoint& c) override {
     series_.restore(c);
@@ -109,6 +129,10 @@ class EnergyBudget : public Observer<Solver> {
     work_ = {w[0], w[1], w[2], w[3], w[4]};
     const auto it = c.integers.find("run.energy_gain_warned");
     gain_warned_ = it != c.integers.end() && !it->second.empty() && it->second[0] != 0;
+    const auto& low = c.real("run.energy_low");
+    if (low.size() != 3)
+      throw CheckpointError("the checkpoint does not fit this scene: run.energy_low");
+    low_ = {low[0], low[1], long(low[2])};
   }
 
  private:
@@ -155,6 +179,10 @@ class EnergyBudget : public Observer<Solver> {
   std::size_t interior_prescribed_ = 0;
   double velocity_bound_ = 0;
   bool gain_warned_ = false;
+  struct Low {
+    double e_minus_w = 0, t = 0;  // the lowest E − W at a guard step so far, and when
+    long step = 0;
+  } low_;
   struct Work {
     double w = 0, w_abs = 0, p = 0, t = 0, e0 = 0;  // W, W⁺, the last P and its time, E(0)
   } work_;
