@@ -224,5 +224,20 @@ plate=(--set time.end_s=0.05 --set output.energy_every=1 --set particles.count=[
 check "energy.csv is the same bits on 1 and 2 threads (729 particles, moving)" \
   same_outputs "$tmp/e1" "$tmp/e2" energy.csv probes.csv
 
+# ---- The energy guard's stop, raised from the command line ------------------------------------
+# The plane wave at ν = 0.45 gains energy it is not given: stopped by default (exit 3), and run to
+# the end with a warning when --energy-gain-stop is raised (a study following the mode).
+nu=(--set material.poisson_ratio=0.45)
+"$engine" run "$src/cases/stability/plane_wave.toml" --out "$tmp/g1" "${nu[@]}" >/dev/null 2>&1
+check "a run that creates energy is stopped (exit 3, 'runaway energy')" \
+  test $? -eq 3 -a -n "$(grep -l 'runaway energy' "$tmp/g1/summary.json")"
+"$engine" run --energy-gain-stop 9 "$src/cases/stability/plane_wave.toml" --out "$tmp/g2" "${nu[@]}" \
+  >/dev/null 2>&1
+check "--energy-gain-stop 9 lets it finish, warned ('energy gain at step')" \
+  test $? -eq 0 -a -n "$(grep -l 'energy gain at step' "$tmp/g2/summary.json")"
+"$engine" run --energy-gain-stop 0 "$src/cases/stability/plane_wave.toml" --out "$tmp/g3" \
+  >"$tmp/log" 2>&1
+check "--energy-gain-stop 0 is refused (exit 2), no folder" test $? -ne 0 -a ! -e "$tmp/g3"
+
 echo "$passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -218,11 +218,11 @@ TEST(Cantilever, OwnVelocityAdvectionCrossesNearTheClampAndSaysSo) {
 
 TEST(Cantilever, LongRunGrowsAModeAtKappa18AndTheGuardStopsIt) {
   // Failure shown, and caught: fixed particles, 81 × 9, κ = 1.8, C = 0.8, 40 s (32 periods). The
-  // energy falls slowly for 16 periods (−2.6 % at 21 s), then a mode grows and the runaway
-  // guard stops the run at 35.2 s, naming a particle mid-span (at (1.025, 0.075) initially). Not
-  // the clamp's corners and not the free end's (the same with either treated otherwise,
-  // docs/results/stability/cantilever.md); C = 0.5 delays it to 58.8 s. With κ = 1.4 the same 40 s
-  // complete, never above E(0), but lose 55.9 % of the energy.
+  // energy falls slowly for 16 periods (−2.6 % at 21 s), then a mode grows and the energy
+  // guard stops the run at 27.9 s (25 % of E(0) created since its low; the tenfold bound of
+  // before: 35.2 s). Not the clamp's corners and not the free end's (the same with either treated
+  // otherwise, docs/results/stability/cantilever.md); C = 0.5 delays it to 47.3 s. With κ = 1.4 the
+  // same 40 s complete, never above E(0), but lose 55.9 % of the energy.
   const auto r =
       run(tsph::load_scene(case_path(), {"effects=[]", "time.end_s=40.0", "output.probe_every=1000",
                                          "output.energy_every=2000"}),

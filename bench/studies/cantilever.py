@@ -105,10 +105,11 @@ def read(path):
     return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
 
 
-def run(label, scene, sets, tmp):
+def run(label, scene, sets, tmp, args=()):
+    """One engine run with `sets` (scene keys) and `args` (options of `tsph-engine run`)."""
     out = os.path.join(tmp, label)
     cmd = [os.path.join(os.environ.get("TSPH_BUILD", os.path.join(ROOT, "build", "openmp")),
-                        "engine", "tsph-engine"), "run", "--overwrite", scene, "--out", out]
+                        "engine", "tsph-engine"), "run", "--overwrite", *args, scene, "--out", out]
     for s in sets:
         cmd += ["--set", s]
     env = dict(os.environ, OMP_NUM_THREADS="1", OMP_PROC_BIND="false")

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The spinning disk's particle drift: `./tsph study disk-drift [--out DIR]` (env TSPH_BUILD).
 
-The issue asks for "no growth of particle disorder" in the spinning disk
+The requirement is "no growth of particle disorder" in the spinning disk
 (cases/stability/spinning_disk.toml). The disorder measured without the rigid motion, the
 non-affine displacement D²_min over each particle's first ring of cell neighbours
 (baseline::non_affine_disorder, column `non_affine` of the driver, in units of Δx), grows. This
@@ -209,7 +209,7 @@ At C = 0.8 the drift is linear over four revolutions (end / ¼ = {cour[3]['growt
 constant amount per step). With smaller steps the amount per step stays about the same at first,
 so per revolution it grows as 1/C, and a growing mode sets in on top of it: end / ¼ =
 {cour[2]['growth_quarter_to_end']:.2f} at C = 0.6, {cour[1]['growth_quarter_to_end']:.2f} at C = 0.5 (which ends four revolutions with the
-stress at {cour[1]['max_stress_ratio']:.2f} σ_steady, above the issue's bound of 2.5), and C = 0.4 is stopped by the
+stress at {cour[1]['max_stress_ratio']:.2f} σ_steady, above the specified bound of 2.5), and C = 0.4 is stopped by the
 guard (particles crossing) after {cour[0]['revolutions_done']:.2f} revolutions. This is the lower Courant limit of
 stability.md ("Small Courant numbers") again, in rotation.
 
@@ -258,7 +258,7 @@ table above (and of stability.md), which the field advection reduces but does no
 
 At the scene's C = 0.8 the disorder is a steady drift: the same amount every step, in proportion
 to (ΩR/c)², that shrinks under refinement (order {orders_m[0]:.1f}–{orders_m[1]:.1f} in metres). It does
-not accelerate there over four revolutions, but it is growth, so the issue's "no growth of
+not accelerate there over four revolutions, but it is growth, so the criterion "no growth of
 particle disorder" is not met by the scene as it is. The position relaxation meets it
 (`SpinningDisk.OneRevolutionFullSpecificationWithPositionRelaxation`; disk_rings.md). With
 smaller time steps (rings 5: C ≤ 0.5) the rotating disk is not stable over long runs.

@@ -160,10 +160,12 @@ def mode_shape(m, v):
 def long_run(sets, tmp, label):
     """The case with fixed particles for 60 s (cantilever.run), and the growth rate of its
     energy where the mode dominates: E − E(0) from E(0) to 8 E(0) (the physical energy stays
-    below E(0) with no work done) grows as e^{2γt}."""
+    below E(0) with no work done) grows as e^{2γt}. The energy guard is raised to stop at
+    10 E(0) (--energy-gain-stop 9), past the default 25 %, so that the mode is followed that far."""
     row, energy, _ = cantilever.run(label, CANTILEVER, ["effects=[]", "time.end_s=60.0",
                                                         "output.probe_every=1000",
-                                                        "output.energy_every=100"] + sets, tmp)
+                                                        "output.energy_every=100"] + sets, tmp,
+                                    args=["--energy-gain-stop", "9"])
     t, e = energy["t"], energy["total"]
     sel = (e > 2 * e[0]) & (e < 9 * e[0])
     slope = np.polyfit(t[sel], np.log(e[sel] - e[0]), 1)[0] if sel.sum() > 3 else math.nan

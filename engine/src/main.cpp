@@ -61,6 +61,7 @@ struct Arguments {
   std::string scene_path, out_dir = "out", resume_dir;
   std::vector<std::string> overrides;
   long checkpoint_every = 0;
+  double energy_gain_stop = 0.25;
   bool overwrite = false;
   CLI::App *info = nullptr, *run = nullptr, *check = nullptr;  // the sub-command given
 };
@@ -80,6 +81,12 @@ void add_commands(CLI::App& app, Arguments& a) {
   run->add_option("--checkpoint-every", a.checkpoint_every,
                   "write a checkpoint every N steps into the output directory")
       ->check(CLI::Range(0L, 1000000000L));
+  run->add_option("--energy-gain-stop", a.energy_gain_stop,
+                  "stop when the energy the run creates exceeds this fraction of its initial "
+                  "energy plus the boundaries' unsigned work (docs/method.md §11; a study that "
+                  "follows a growing mode raises it)")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-6, 1e12));
   auto* overwrite_opt =
       run->add_flag("--overwrite", a.overwrite, "clear an output directory that holds files");
   auto* resume_opt = run->add_option("--resume", a.resume_dir,
@@ -167,6 +174,7 @@ int main(int argc, char** argv) {
     tsph::RunOptions options;
     options.out_dir = resuming ? resume_dir : a.out_dir;
     options.checkpoint_every = a.checkpoint_every;
+    options.energy_gain_stop = a.energy_gain_stop;
     options.scene_text = scene_text;
     options.overrides = overrides;
     if (*check) {
