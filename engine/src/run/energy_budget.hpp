@@ -94,13 +94,12 @@ class EnergyBudget : public Observer<Solver> {
                percent(gain_stop) + ")");
     }
     const double excess = total - work_.e0 - work_.w;
-    if (excess <= GAIN_WARN * scale) return;
+    if (gain_warned_ || excess <= GAIN_WARN * scale) return;
     const double gain = scale > 0 ? excess / scale : HUGE_VAL;
     const std::string what = "the initial energy " + std::to_string(work_.e0) +
                              " plus the work done by the boundaries " + std::to_string(work_.w) +
                              " by " + percent(gain) +
                              " of E(0) + ∫|P| dt = " + std::to_string(scale);
-    if (gain_warned_) return;
     gain_warned_ = true;
     const auto i = s.most_energetic().first;
     run_.warnings.push_back(
@@ -118,8 +117,8 @@ class EnergyBudget : public Observer<Solver> {
   void save(Checkpoint& c) const override {
     series_.save(c);
     c.reals["run.boundary_work"] = {work_.w, work_.w_abs, work_.p, work_.t, work_.e0};
-    c.integers["run.energy_gain_warned"] = {gain_warned_ ? 1 : 0};
-    c.reals["run.energy_low"] = {low_.e_minus_w, low_.t, double(low_.step)};
+    c.reals["run.energy_low"] = {low_.e_minus_w, low_.t, double(low_.step),
+                                 gain_warned_ ? 1.0 : 0.0};
   }
   void restore(const Checkpoint& c) override {
     series_.restore(c);
@@ -127,12 +126,11 @@ class EnergyBudget : public Observer<Solver> {
     if (w.size() != 5)
       throw CheckpointError("the checkpoint does not fit this scene: run.boundary_work");
     work_ = {w[0], w[1], w[2], w[3], w[4]};
-    const auto it = c.integers.find("run.energy_gain_warned");
-    gain_warned_ = it != c.integers.end() && !it->second.empty() && it->second[0] != 0;
     const auto& low = c.real("run.energy_low");
-    if (low.size() != 3)
+    if (low.size() != 4)
       throw CheckpointError("the checkpoint does not fit this scene: run.energy_low");
     low_ = {low[0], low[1], long(low[2])};
+    gain_warned_ = low[3] != 0;
   }
 
  private:
@@ -178,7 +176,7 @@ class EnergyBudget : public Observer<Solver> {
   Series series_;
   std::size_t interior_prescribed_ = 0;
   double velocity_bound_ = 0;
-  bool gain_warned_ = false;
+  bool gain_warned_ = false;  // the 10 % warning given (kept with the low in checkpoints)
   struct Low {
     double e_minus_w = 0, t = 0;  // the lowest E − W at a guard step so far, and when
     long step = 0;
