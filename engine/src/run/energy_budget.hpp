@@ -16,7 +16,8 @@ namespace tsph::detail {
 /// Energy gain: E − (E(0) + W), the energy the run has that it was neither given at the start
 /// nor by its boundaries, over E(0) + W⁺ (W⁺ = ∫|P| dt, the unsigned work). A stable scheme
 /// dissipates, so the gain stays ≤ 0 up to the error of the discrete energy (at most +4.4 %,
-/// transiently, over the scenes of cases/ and tests/scenes; bench/same_outputs.sh runs them).
+/// transiently, over the scenes of cases/ and tests/scenes: bench/energy_budget.py over the
+/// folders bench/same_outputs.sh writes).
 /// Above GAIN_WARN the run is warned, once.
 /// The same budget holds on every interval: E(t) − W(t) never rises above its value at an
 /// earlier guard step. The energy created since the lowest E − W so far, over the same scale,
