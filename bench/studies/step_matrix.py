@@ -55,7 +55,7 @@ def read_matrix(path):
     off = 40 + 8 * N * dim
     x = np.frombuffer(b[40:off], dtype=np.float64).reshape(N, dim)
     a = np.frombuffer(b[off:], dtype=np.float64).reshape(n, n)
-    return dict(n=int(n), N=int(N), dim=int(dim), dt=float(dt), x=x, a=a)
+    return dict(n=int(n), N=int(N), dim=int(dim), dt=float(dt), unit=float(unit), x=x, a=a)
 
 
 def matrix(scene, sets, tmp, dt=None):
