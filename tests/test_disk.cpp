@@ -9,6 +9,7 @@
 #include <iostream>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "study/baselines.hpp"
 #include "tsph/initial_state.hpp"
@@ -286,6 +287,44 @@ TEST(OutwardEdge, PressurizedDiskStaysAtRestAndFreeEdgeDoesNot) {
     } else {
       EXPECT_GT(vmax, 0.1 * vscale);
     }
+  }
+}
+
+// A traction-free turning edge does no work: σ is set with σ_nn = σ_nt = 0 in the edge's frame,
+// and the boundary power takes the traction along that frame's normal (diagnostics.hpp). Two
+// bodies with moving particles: the spinning disk (a curved rim; with the facets' own normals
+// ∫|P| dt was already only 3e-13 E(0) there) and the cantilever with its particles moved by
+// their own velocities, whose odd-even mode of the positions waves the free edges (with the
+// facets' own normals its boundary work grew exponentially with that mode, to 1.4e-2 E(0) by
+// step 800, and hid the energy the mode made from the guard). The clamp (v = 0) does no work
+// either, so W stays at round-off.
+TEST(OutwardEdge, FreeTurningEdgesDoNoWork) {
+  const std::string cantilever = std::string(TSPH_SOURCE_DIR) + "/cases/stability/cantilever.toml";
+  struct Case {
+    std::string file;
+    std::vector<std::string> ov;
+    int steps;
+  };
+  for (const Case& c : {Case{DISK, {"particles.rings=5"}, 600},
+                        Case{cantilever, {"time.advection=\"trapezoid\""}, 800}}) {
+    const Scene scene = load_scene(c.file, c.ov);
+    const InitialState init = build_initial_state(scene);
+    Solver<2, double, EffectSet<tsph::effect::moving_particles | tsph::effect::jaumann>,
+           Kokkos::DefaultExecutionSpace>
+        solver(scene, init, scene_dt(scene, init));
+    const auto [k0, e0] = solver.energy();
+    double w = 0, w_abs = 0, p = solver.boundary_power(), t = solver.time();
+    for (int n = 0; n < c.steps; ++n) {
+      solver.step();
+      const double q = solver.boundary_power();
+      w += 0.5 * (solver.time() - t) * (p + q);
+      w_abs += 0.5 * (solver.time() - t) * (std::abs(p) + std::abs(q));
+      p = q;
+      t = solver.time();
+    }
+    std::cout << "[ measured ] " << scene.title << ", " << c.steps << " steps: W / E(0) "
+              << w / (k0 + e0) << ", ∫|P| dt / E(0) " << w_abs / (k0 + e0) << "\n";
+    EXPECT_LT(w_abs, 1e-10 * (k0 + e0)) << scene.title;
   }
 }
 

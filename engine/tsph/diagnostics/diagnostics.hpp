@@ -55,17 +55,25 @@ std::pair<double, double> energy(const State& st) {
 /// real particles' σ and v at the facet's ends (trapezoid rule: exact for linear fields on a
 /// straight edge). Its time integral is the work done by the boundaries, which the run's
 /// runaway guard bounds the energy with.
+/// At a particle of a turning edge the traction is taken along the normal its stress was set in
+/// (the edge frame at t^{n+1}, times the facet's length), so that a free edge does no work to
+/// round-off: with the facet's own normal, an edge that waves with an odd-even mode of the
+/// positions tilts its facets against that frame, and σ_tt times the tilt reads as work (on a
+/// cantilever with particles moved by their own velocities it grew exponentially with the mode
+/// and hid the energy the mode made from the guard).
 template <class State>
 double boundary_power(const State& st) {
   const auto v = st.real.velocities();
   const auto s = st.real.stresses();
   const auto x = st.real.positions();
   const auto f = st.facets;
+  const auto edges = st.boundary.device().traction.turning;
+  const bool turning = edges.slot.extent(0) > 0;
   return fixed_order_sum<1>(
       "tsph::diagnostics::boundary_power", st.exec, f.extent(0),
       KOKKOS_LAMBDA(const int k, double* acc) {
         double& p = acc[0];
-        captures(v, s, x, f);
+        captures(v, s, x, f, edges);
         if constexpr (State::Dim == 1) {
           const int a = f(k, 0), o = f(k, 1);
           const double n = x[0](a) > x[0](o) ? 1.0 : -1.0;
@@ -81,8 +89,18 @@ double boundary_power(const State& st) {
           double pk = 0;
           for (int e = 0; e < 2; ++e) {
             const int i = e == 0 ? a : b;
+            double mx = nx, my = ny;
+            const int slot = turning ? edges.slot(i) : -1;
+            if (slot >= 0) {
+              const double fx = double(edges.frame(slot, 4)), fy = double(edges.frame(slot, 5));
+              if (fx * fx + fy * fy > 0.25) {  // set (frames are zero before the first step)
+                const double len = Kokkos::Experimental::sqrt(nx * nx + ny * ny);
+                mx = fx * len;
+                my = fy * len;
+              }
+            }
             const double sxx = double(s[0](i)), syy = double(s[1](i)), sxy = double(s[2](i));
-            pk += (sxx * nx + sxy * ny) * double(v[0](i)) + (sxy * nx + syy * ny) * double(v[1](i));
+            pk += (sxx * mx + sxy * my) * double(v[0](i)) + (sxy * mx + syy * my) * double(v[1](i));
           }
           p += 0.5 * pk;
         }
