@@ -113,6 +113,16 @@ target_compile_definitions(unit_stability PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOU
                                                   TSPH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 add_test(NAME unit_stability COMMAND unit_stability --kokkos-threads=1)
 set_tests_properties(unit_stability PROPERTIES ENVIRONMENT "OMP_PROC_BIND=false")
+# The stability envelope's fixed-seed subset (bench/studies/envelope.py --subset,
+# docs/results/stability/envelope.md): 8 quick random scenes on one thread (a few seconds). It
+# checks the guard contract, not that every scene is stable: each accepted scene stays bounded
+# or is stopped with a message naming the step, the particle and the quantity (no silent
+# energy gain, no crash).
+add_test(NAME study.envelope_subset
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/studies/envelope.py --subset
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/envelope_subset)
+set_tests_properties(study.envelope_subset PROPERTIES LABELS envelope TIMEOUT 300
+                     ENVIRONMENT "OMP_PROC_BIND=false;TSPH_ENGINE=$<TARGET_FILE:tsph_cli>")
 
 # ---- crack tip ----
 # The odd–even crack-tip mode (docs/method.md §9): the metric on synthetic fields, the tip filter on
