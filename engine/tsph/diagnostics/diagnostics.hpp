@@ -73,7 +73,7 @@ double boundary_power(const State& st) {
       "tsph::diagnostics::boundary_power", st.exec, f.extent(0),
       KOKKOS_LAMBDA(const int k, double* acc) {
         double& p = acc[0];
-        captures(v, s, x, f, edges);
+        captures(v, s, x, f, edges, turning);
         if constexpr (State::Dim == 1) {
           const int a = f(k, 0), o = f(k, 1);
           const double n = x[0](a) > x[0](o) ? 1.0 : -1.0;
