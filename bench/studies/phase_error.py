@@ -211,9 +211,7 @@ def analyse(case, dim, wave, layout, k, kappa, ppw, tmp, dense=None):
         sys.exit(f"phase-error study: the engine's wave speed {c_dt} is not {c_step}")
     ms = [m] + [step_matrix.matrix(path, sets, tmp, m["dt"] * c / COURANTS[0])
                 for c in COURANTS[1:]]
-    inv = np.linalg.inv(np.vander(np.array([q["dt"] for q in ms]), 3, increasing=True))
-    a0 = sum(inv[0, j] * ms[j]["a"] for j in range(3))
-    a1 = sum(inv[1, j] * ms[j]["a"] for j in range(3))
+    a0, a1 = step_matrix.taylor_parts(ms)
     # A₀ is a projection; with edges along the axes it is diagonal (prescribed components
     # zeroed), and A₀'s range is the unprescribed components: no SVD needed.
     d = np.diag(a0)

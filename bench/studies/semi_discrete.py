@@ -79,10 +79,6 @@ def scene(edges, n, path):
         f.write(s)
 
 
-def matrix(path, sets, tmp, dt=None):
-    return step_matrix.matrix(path, sets, tmp, dt)
-
-
 def volumes(path, sets, m, tmp):
     """The real particles' volumes Ω_I in the matrix's particle order, from the engine's first
     snapshot (the state's energy weights)."""
@@ -120,11 +116,9 @@ def analyse(path, kappa, tmp, extra=()):
     """The spectrum of A₁, where its top mode lives, and where A₁ makes energy: the part of
     H A₁ that is not skew, S = H A₁ + A₁ᵀ H (dE/dt = ½ xᵀ S x), by ring of the outline."""
     sets = [f"kernel.support_ratio={kappa}"] + list(extra)
-    m = matrix(path, sets, tmp)
-    ms = [m] + [matrix(path, sets, tmp, m["dt"] * f) for f in (0.5, 0.25)]
-    inv = np.linalg.inv(np.vander(np.array([q["dt"] for q in ms]), 3, increasing=True))
-    a0 = sum(inv[0, k] * ms[k]["a"] for k in range(3))
-    a1 = sum(inv[1, k] * ms[k]["a"] for k in range(3))
+    m = step_matrix.matrix(path, sets, tmp)
+    ms = [m] + [step_matrix.matrix(path, sets, tmp, m["dt"] * f) for f in (0.5, 0.25)]
+    a0, a1 = step_matrix.taylor_parts(ms)
     u, sv, _ = np.linalg.svd(a0)
     q = u[:, sv > 0.5]
     mu, vec = np.linalg.eig(q.T @ a1 @ q)

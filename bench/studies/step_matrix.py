@@ -80,15 +80,18 @@ def spectrum(m):
                 top_angle_per_step=float(abs(np.angle(top))))
 
 
+def taylor_parts(ms):
+    """A₀, A₁ from A at three time steps (A = A₀ + Δt A₁ + Δt² A₂ exactly)."""
+    inv = np.linalg.inv(np.vander(np.array([m["dt"] for m in ms]), 3, increasing=True))
+    return tuple(sum(inv[p, k] * ms[k]["a"] for k in range(3)) for p in (0, 1))
+
+
 def semi_discrete(ms):
     """A = A₀ + Δt A₁ + Δt² A₂ from A at three steps. A₀ is the boundary prescriptions, a
     projection (A₀² = A₀: prescribed components zeroed, traction edges' σ_nn, σ_nt removed in
     their frame); the state after every step lies in its range, and A₁ maps into it. The
     semi-discrete operator is A₁ on that range: Qᵀ A₁ Q, Q an orthonormal basis of it."""
-    d = np.array([m["dt"] for m in ms])
-    inv = np.linalg.inv(np.vander(d, 3, increasing=True))
-    a0 = sum(inv[0, k] * ms[k]["a"] for k in range(3))
-    a1 = sum(inv[1, k] * ms[k]["a"] for k in range(3))
+    a0, a1 = taylor_parts(ms)
     u, sv, _ = np.linalg.svd(a0)
     q = u[:, sv > 0.5]
     mu = np.linalg.eigvals(q.T @ a1 @ q)
