@@ -19,6 +19,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <sstream>
 #include <string>
@@ -337,16 +338,26 @@ TEST(EnergyGain, NearlyIncompressiblePlaneWaveIsStopped) {
   EXPECT_TRUE(warning(ok, "energy gain").empty()) << warning(ok, "energy gain");
 }
 
-TEST(UnevenParticles, CompactStencilOnJitterIsCaught) {
-  // Failure shown: κ = 1.2 reaches only nearest neighbours on a regular lattice; on a 10 %
-  // jittered one the scheme is violently unstable. Measured: runaway guard at step 10 (the
-  // first check), total energy 9.4e27 J/m against the bound 6.6e14 (the unsigned boundary work
-  // grows with the mode at the driven edge too, but linearly in its amplitude, the energy
-  // quadratically).
-  const auto r =
-      plane_wave({"particles.jitter=0.1", "kernel.support_ratio=1.2"}, "plate_j0.1_k1.2");
-  EXPECT_EQ(r.summary.status, "failed");
-  EXPECT_LE(r.summary.steps, 20);
+TEST(UnevenParticles, CompactStencilOnJitterIsRefused) {
+  // κ = 1.2 reaches only nearest neighbours on a regular lattice; on a 10 % jittered one some
+  // correction matrices are nearly singular, and the scheme was violently unstable (runaway
+  // guard at step 10, total energy 9.4e27 J/m against the bound 6.6e14). Such a matrix is now
+  // refused before the first step: det(M)/τ² below the floor (corrected_operators.hpp).
+  const tsph::Scene scene = tsph::load_scene(scene_path("plane_wave"),
+                                             {"particles.jitter=0.1", "kernel.support_ratio=1.2"});
+  std::string m;
+  try {
+    run(scene, "plate_j0.1_k1.2");
+  } catch (const tsph::SceneError& e) {
+    m = e.what();
+  }
+  EXPECT_NE(m.find("badly conditioned"), std::string::npos) << m;
+  EXPECT_NE(m.find("det(M)"), std::string::npos) << m;
+  EXPECT_NE(m.find("kernel.support_ratio"), std::string::npos) << m;
+  // A support that reaches farther on the same particles runs.
+  const auto ok =
+      plane_wave({"particles.jitter=0.1", "kernel.support_ratio=1.8"}, "plate_j0.1_k1.8");
+  EXPECT_EQ(ok.summary.status, "ok") << ok.summary.message;
 }
 
 // ---- Strong shock: 5 % strain with moving particles -----------------------------------------
@@ -553,6 +564,47 @@ TEST(OpenEdges, RefusedNamingTheParticleAndWhatIsMissing) {
                            "crack_half_10tc", "crack_model_f_10tc", "shock_bar_graded",
                            "vibrating_bar_long"})
     EXPECT_NO_THROW(tsph::build_initial_state(tsph::load_scene(scene_path(name)))) << name;
+}
+
+TEST(Corners, FreeOutwardEdgeMeetingARollerRunsAsTheAxisEdges) {
+  // A free "outward" edge shares its corners with rollers (tests/scenes/
+  // plate_outward_roller_corners.toml): the corner takes the roller's v_n and the edge's frame,
+  // which fixes the roller's σ_nt = 0 as well. With fixed particles the frames are the axes, so
+  // the run must be the axis-edge twin's (plate_axis_roller_corners.toml, the corners the union of
+  // the groups) to round-off (measured: equal); with moving particles and Jaumann it must stay
+  // bounded and near the twin. Before, the corner had to be left to one of the two groups: with it
+  // left to the free edge, nothing held it across the roller's side, and the plate gained
+  // 4.0e3 E(0) (fixed) and 186 E(0) (moving) in 110 steps (measured; now refused).
+  const auto path = [](const char* name) {
+    return std::string(TSPH_SOURCE_DIR) + "/tests/scenes/" + name + ".toml";
+  };
+  for (const bool moving : {false, true}) {
+    const std::vector<std::string> set =
+        moving ? std::vector<std::string>{"effects=[\"moving-particles\", \"jaumann\"]",
+                                          "time.end_s=0.037"}
+               : std::vector<std::string>{};
+    const std::string tag = moving ? "_moving" : "_fixed";
+    const auto r =
+        run(tsph::load_scene(path("plate_outward_roller_corners"), set), "outward" + tag);
+    ASSERT_EQ(r.status, "ok") << r.message;
+    const auto a = run(tsph::load_scene(path("plate_axis_roller_corners"), set), "axis" + tag);
+    ASSERT_EQ(a.status, "ok") << a.message;
+    const Table e = read_csv(out_dir("outward" + tag) / "energy.csv");
+    const Table ea = read_csv(out_dir("axis" + tag) / "energy.csv");
+    ASSERT_EQ(e.rows, ea.rows);
+    const double e0 = e["total"][0];
+    double diff = 0, top = 0;
+    for (std::size_t k = 0; k < e.rows; ++k) {
+      diff = std::max(diff, std::abs(e["total"][k] - ea["total"][k]) / e0);
+      top = std::max(top, e["total"][k] / e0);
+    }
+    std::cout << "[ measured ] " << (moving ? "moving" : "fixed")
+              << " plate, outward edges meeting rollers: E/E(0) at most " << top << ", at the end "
+              << e["total"][e.rows - 1] / e0 << "; |E − E_axis| at most " << diff << " E(0)\n";
+    EXPECT_LE(top, 1 + 1e-9);
+    // Moving: the frames turn with the edges, the axis twin's do not (measured 1.4e-5).
+    EXPECT_LT(diff, moving ? 1e-4 : 1e-12);
+  }
 }
 
 TEST(OpenEdges, StripWithOpenEdgesIsStoppedByTheStrainGuard) {

@@ -16,9 +16,8 @@ The scenes (every drawn value is a column of envelope.csv):
   (traction_normal = [n], σ_nn = σ_nt = 0 as stress components) or all `"outward"` edges. Corners
   (docs/scenes.md, groups meet at corners): axis groups span their whole edge and the corner takes
   the union; an outward edge leaves a corner it shares with a clamp to the clamp (as
-  cases/stability/cantilever.toml does), and takes a corner it shares with a roller (an outward
-  edge shares no particle with an axis stress, and a roller corner alone would not be held across
-  the free edge).
+  cases/stability/cantilever.toml does), and shares a corner with a roller (the corner takes the
+  roller's v_n and the edge's frame, which implies the roller's σ_nt = 0).
 - disk: rings 4-8 (R = rings × spacing), the rim free (`"outward"`) or clamped.
 - material: E log-uniform 1e6-2e11 Pa, ν uniform 0-0.499, ρ uniform 1000-8000 kg/m³.
 - effects: fixed particles, moving particles, or moving particles + Jaumann (a third each).
@@ -247,8 +246,6 @@ def rectangle_boundaries(p):
                 continue
             if kind[e] == "free" and kind[other] == "clamped":
                 drop.add(end)   # the clamp keeps the corner (the cantilever's convention)
-            if kind[e] == "roller" and kind[other] == "free":
-                drop.add(end)   # the outward edge takes it
         s = f'[[boundary]]\nname = "{e}"\nwhere = {box(p, e, drop)}\n'
         if kind[e] == "clamped":
             s += "velocity_x = 0.0\nvelocity_y = 0.0\n"
@@ -417,7 +414,7 @@ def run_one(p, tmp):
                omega_rad_s=0.0, revolutions=0.0, outcome="", reason="", message="", steps=0,
                exit_code=0, gain_warning=0, max_gain=math.nan, final_gain=math.nan,
                max_rise=math.nan, max_e_gain=math.nan, max_abs_w=math.nan, hidden_gain=0,
-               retriangulations=0, wall_s=0.0)
+               retriangulations=0, conditioning=math.nan, wall_s=0.0)
     dt, refused = probe_dt(p, path)
     if refused:
         row.update(outcome="refused", reason=refused[0], message=refused[1], exit_code=2)
@@ -447,6 +444,7 @@ def run_one(p, tmp):
         else:
             row["steps"] = summ.get("steps", 0)
             row["retriangulations"] = int(summ.get("extra", {}).get("retriangulations", 0))
+            row["conditioning"] = summ.get("extra", {}).get("correction_conditioning_min", math.nan)
             row["gain_warning"] = int(any("energy gain" in w for w in summ.get("warnings", [])))
             row.update(energy(folder))
             if summ.get("status") == "ok" and rc == 0:
@@ -481,7 +479,7 @@ COLUMNS = ["seed", "k", "shape", "model", "E_Pa", "nu", "rho", "c_m_s", "dx_m", 
            "courant", "courant_limit", "mode_mx", "mode_my", "mode_alpha", "mode_phase_x",
            "mode_phase_y", "dt_s", "end_s", "steps_planned", "transits", "revolutions",
            "outcome", "reason", "steps", "exit_code", "gain_warning", "max_gain", "final_gain",
-           "max_rise", "max_e_gain", "max_abs_w", "hidden_gain", "retriangulations", "wall_s",
+           "max_rise", "max_e_gain", "max_abs_w", "hidden_gain", "retriangulations", "conditioning", "wall_s",
            "message"]
 
 
@@ -774,6 +772,15 @@ def write_md(rows, path, a, wall, kept):
         f.write("\n".join(L))
 
 
+def free_roller(r):
+    """A rectangle with a free edge and a roller edge that share a corner."""
+    if r["shape"] != "rectangle":
+        return False
+    kinds = {e: r[f"edge_{e}"] for e in EDGES}
+    return any({kinds[a], kinds[b]} == {"free", "roller"}
+               for a in ("left", "right") for b in ("bottom", "top"))
+
+
 def patterns(rows):
     """Markdown lines: the main patterns, each as counts computed from the rows."""
     acc = [r for r in rows if r["outcome"] != "refused"]
@@ -824,6 +831,16 @@ def patterns(rows):
              f"{count(lambda r: r['effects'] == 'fixed', strain)} with fixed particles, "
              f"{count(lambda r: r['free_form'] == 'outward', strain)} with outward edges."
              if strain else ""),
+         "- **Free edges meeting rollers.** Rectangles with a free edge that meets a roller at "
+         f"a corner (the corner in both groups): outward {share(lambda r: free_roller(r) and r['free_form'] == 'outward')}, "
+         f"axis {share(lambda r: free_roller(r) and r['free_form'] == 'axis')}.",
+         "- **Correction-matrix floor.** "
+         f"{count(lambda r: r['outcome'] == 'refused' and 'det(M)' in r['message'])} scenes are "
+         "refused before the first step because a correction matrix has det(M)/τ^d below 0.01 "
+         f"(docs/method.md §3.6), {count(lambda r: r['outcome'] == 'refused' and 'det(M)' in r['message'] and r['kappa'] < 1.5 and r['jitter'] > 0)} "
+         "of them with κ < 1.5 and jitter > 0; "
+         f"{count(lambda r: r['outcome'] == 'stopped' and r['reason'] == 'singular correction matrix')} "
+         "runs are stopped when their particles move into such a matrix.",
          f"- **Moving particles.** Crossed or degenerate cells stop {len(cells)} runs, "
          f"{count(lambda r: r['effects'] != 'fixed', cells)} with moving particles (every run "
          "uses the default time.advection = \"trapezoid\"; the engine's message advises "

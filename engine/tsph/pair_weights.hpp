@@ -33,6 +33,8 @@ struct WeightReport {
   int singular_target = -1;
   int singular_neighbours = 0;
   int fpm_fallbacks = 0;
+  double worst_conditioning = 1;  // min over targets of det(M)/τ^d (corrected_operators.hpp)
+  int worst_target = -1;
 };
 
 /// Every pair interacts (no cracks).
@@ -96,9 +98,11 @@ WeightReport compute_pair_weights(
   Kokkos::View<int, Mem> fallbacks("tsph::weights::fallbacks");
   Kokkos::deep_copy(exec, first_singular, INT_MAX);
 
-  Kokkos::parallel_for(
+  using Worst = Kokkos::MinLoc<Scalar, int, Kokkos::HostSpace>;
+  typename Worst::value_type worst;
+  Kokkos::parallel_reduce(
       "tsph::weights::compute", Kokkos::RangePolicy<ExecSpace>(exec, 0, n_targets),
-      KOKKOS_LAMBDA(const int t) {
+      KOKKOS_LAMBDA(const int t, typename Worst::value_type& least) {
         // Pass 1: the moments. Pass 2: the weights. (w, g) are cheap to recompute.
         Scalar xt[Dim];
         for (int d = 0; d < Dim; ++d) xt[d] = tgt[d](t);
@@ -124,6 +128,10 @@ WeightReport compute_pair_weights(
           mo.add(w, g, r);
         }
         const TargetCorrection<Dim, Scalar> c = make_correction<Dim, Scalar>(mo, rule);
+        if (c.conditioning < least.val) {
+          least.val = c.conditioning;
+          least.loc = t;
+        }
         if (c.singular) Kokkos::atomic_fetch_min(&first_singular(), t);
         if (c.fpm_fallback) Kokkos::atomic_increment(&fallbacks());
         for (int d = 0; d < Dim; ++d) bg[d](t) = c.big_g[d];
@@ -134,8 +142,11 @@ WeightReport compute_pair_weights(
           c.gradient_weight(g, gt);
           for (int d = 0; d < Dim; ++d) wg[d](p) = gt[d];
         }
-      });
+      },
+      Worst(worst));
   WeightReport report;
+  report.worst_conditioning = n_targets > 0 ? double(worst.val) : 1.0;
+  report.worst_target = n_targets > 0 ? worst.loc : -1;
   int first = 0;
   Kokkos::deep_copy(exec, first, first_singular);
   Kokkos::deep_copy(exec, report.fpm_fallbacks, fallbacks);

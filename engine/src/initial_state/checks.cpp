@@ -86,7 +86,8 @@ void check_probes_on_body(const Scene& scene, const InitialState& s) {
 /// stress_xx. 2D: every real particle on the boundary of the cells must be held across each of
 /// its boundary edges (v_n or σ_nn prescribed) and along it (v_t or σ_nt): by an "outward"
 /// traction edge, by both velocities, by all three stresses, or, on an axis-aligned edge, by one
-/// of each pair. Crack tips are exempt (the faces end there, §5.7).
+/// of each pair. An "outward" edge holds its own facets; at a corner where it meets another
+/// side, that side's facet must be held too. Crack tips are exempt (the faces end there, §5.7).
 /// Throws SceneError naming the first particle that is not, its edge's normal and what is missing.
 void check_edges_held(const Scene& scene, const InitialState& s) {
   const auto bit = [](Component c) { return 1 << int(c); };
@@ -112,19 +113,36 @@ void check_edges_held(const Scene& scene, const InitialState& s) {
   }
   std::set<int> tips;
   for (const auto& c : scene.cracks) tips.insert(nearest_particle(s, c.tip).first);
+  const auto outward = [&](int p) {
+    const int c = s.combination[std::size_t(p)];
+    return c >= 0 && s.combinations[std::size_t(c)].traction_axis == BoundaryCombination::OUTWARD;
+  };
   for (const auto& f : facets) {
     const int a = f[0], b = f[1];
     const double ex = s.x[b] - s.x[a], ey = s.y[b] - s.y[a], len = std::hypot(ex, ey);
     const double nx = ey / len, ny = -ex / len;  // outward: the cells are counter-clockwise
     for (const int p : {a, b}) {
       if (tips.count(p)) continue;
-      const int c = s.combination[std::size_t(p)];
       const int m = mask_of(p);
-      if (c >= 0 && s.combinations[std::size_t(c)].traction_axis == BoundaryCombination::OUTWARD)
-        continue;
-      const bool vx = m & bit(Component::VelocityX), vy = m & bit(Component::VelocityY);
-      const bool sxx = m & bit(Component::StressXX), syy = m & bit(Component::StressYY);
-      const bool sxy = m & bit(Component::StressXY);
+      bool vx = m & bit(Component::VelocityX), vy = m & bit(Component::VelocityY);
+      bool sxx = m & bit(Component::StressXX), syy = m & bit(Component::StressYY);
+      bool sxy = m & bit(Component::StressXY);
+      if (outward(p)) {
+        // Along the edge (both ends on it, or the facet within 45° of p's own normal: the edge
+        // going on into a clamp's corner) the frame holds the facet. Across a corner, p is held
+        // by its other groups and by the components its frame fixes alone (σ_xx, σ_xy on an
+        // edge of normal ±x).
+        if (outward(a == p ? b : a)) continue;
+        const auto q = std::size_t(p);
+        const auto pa = std::size_t(s.edge_prev[q]), pb = std::size_t(s.edge_next[q]);
+        const double fx = s.x[pb] - s.x[pa], fy = s.y[pb] - s.y[pa], fl = std::hypot(fx, fy);
+        const double ox = fy / fl, oy = -fx / fl;
+        if (ox * nx + oy * ny > std::sqrt(0.5)) continue;
+        const double tol = 1e-9;
+        sxx = sxx || oy * oy < tol;
+        syy = syy || ox * ox < tol;
+        sxy = sxy || std::abs(ox * oy) < tol;
+      }
       if ((vx && vy) || (sxx && syy && sxy)) continue;
       std::string missing;
       const double axis_tol = 1e-6;
@@ -148,7 +166,7 @@ void check_edges_held(const Scene& scene, const InitialState& s) {
       std::snprintf(where, sizeof where,
                     "real particle %d at (%g, %g), on an edge of outward "
                     "normal (%.3g, %.3g), has ",
-                    p, s.x[std::size_t(p)], s.y[std::size_t(p)], nx, ny);
+                    p, s.x[std::size_t(p)], s.y[std::size_t(p)], nx + 0.0, ny + 0.0);
       throw SceneError(
           scene.file, 0, "boundary",
           std::string(where) + missing +

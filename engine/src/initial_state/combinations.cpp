@@ -1,5 +1,7 @@
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <string>
 
@@ -65,16 +67,15 @@ BoundaryCombination combine(const Scene& scene, const std::vector<BoundaryGroup>
     }
   }
   if (outward_owner >= 0) {
-    // The (n, t) frame turns, so no x/y stress component can be held with it.
-    const int stress_bits = (1 << int(Component::StressXX)) | (1 << int(Component::StressYY)) |
-                            (1 << int(Component::StressXY));
-    if (bc.traction_axis != -1 || (bc.mask & stress_bits))
+    // The (n, t) frame turns, so no axis traction can be held with it. Stress components of
+    // another group (a roller's σ_xy at the corner it shares with the edge) are checked against
+    // the frame once its normal is known (link_outward_edges).
+    if (bc.traction_axis != -1)
       throw SceneError(scene.file, scene.line_of("boundary." + groups_all[outward_owner].name),
                        "boundary." + groups_all[outward_owner].name,
                        "is a traction_normal = \"outward\" edge, and the particle (" +
                            std::to_string(x) + ", " + std::to_string(y) +
-                           ") is also in a group prescribing stress_xx, stress_yy or stress_xy "
-                           "or an axis traction_normal");
+                           ") is also in a group with an axis traction_normal");
     bc.traction_axis = BoundaryCombination::OUTWARD;
   }
   if (bc.traction_axis == -2) bc.traction_axis = -1;  // corner of two traction edges
@@ -118,6 +119,61 @@ void assign_combinations(const Scene& scene, const std::vector<BoundaryGroup>& g
                        "selects no particle (check 'where' and its tolerance)");
 }
 
+namespace {
+constexpr int STRESS_BITS = (1 << int(Component::StressXX)) | (1 << int(Component::StressYY)) |
+                            (1 << int(Component::StressXY));
+
+/// An outward edge particle i also in a group prescribing x/y stresses (a roller's σ_xy at the
+/// corner it shares with the edge): each such component must be fixed by the frame's σ_nn, σ_nt
+/// alone, with the same value (σ_xy = σ_nt on an edge of normal ±x). One that involves σ_tt
+/// would overrule the constrained law; one that differs contradicts the edge: both refused.
+void check_frame_implies_stresses(const Scene& scene, const std::vector<BoundaryGroup>& groups_all,
+                                  const InitialState& s, std::size_t i) {
+  const auto& c = s.combinations[std::size_t(s.combination[i])];
+  if (!(c.mask & STRESS_BITS)) return;
+  const auto a = std::size_t(s.edge_prev[i]), b = std::size_t(s.edge_next[i]);
+  const double ex = s.x[b] - s.x[a], ey = s.y[b] - s.y[a], len = std::hypot(ex, ey);
+  const double nx = ey / len, ny = -ex / len;  // outward: the body on the left of a → b
+  const auto& f = c.turning;
+  // σ = σ_nn n⊗n + σ_nt (n⊗t + t⊗n) + σ_tt t⊗t (kernels/edge_frame.hpp): per component, its
+  // coefficients on σ_nn, σ_nt and σ_tt.
+  const std::array<std::array<double, 3>, 3> coef{{{nx * nx, -2 * nx * ny, ny * ny},
+                                                   {ny * ny, 2 * nx * ny, nx * nx},
+                                                   {nx * ny, nx * nx - ny * ny, -nx * ny}}};
+  const Component comps[3] = {Component::StressXX, Component::StressYY, Component::StressXY};
+  std::string outward_name;
+  for (int g : c.groups)
+    if (groups_all[std::size_t(g)].outward) outward_name = groups_all[std::size_t(g)].name;
+  for (int k = 0; k < 3; ++k) {
+    if (!c.prescribes(comps[k])) continue;
+    const auto& pk = c.f[std::size_t(int(comps[k]))];
+    const double tol = 1e-9;
+    const bool constants = pk.kind == TimeFunction::Kind::Constant &&
+                           f.stress_nn.kind == TimeFunction::Kind::Constant &&
+                           f.stress_nt.kind == TimeFunction::Kind::Constant && !f.wall;
+    const double implied = coef[k][0] * f.stress_nn.value + coef[k][1] * f.stress_nt.value;
+    const double scale = std::max({1.0, std::abs(implied), std::abs(pk.value)});
+    std::string why;
+    if (std::abs(coef[k][2]) > tol)
+      why = "which involves the stress along the edge (σ_tt, set by the constrained law)";
+    else if (!constants || std::abs(implied - pk.value) > tol * scale)
+      why = "which the edge's own σ_nn, σ_nt already fix, to a different value";
+    if (why.empty()) continue;
+    char where[200];
+    std::snprintf(where, sizeof where,
+                  "is a traction_normal = \"outward\" edge of normal (%.3g, %.3g) at the particle "
+                  "(%g, %g), which is also in a group prescribing %s, ",
+                  nx + 0.0, ny + 0.0, s.x[i], s.y[i], component_key(comps[k]));
+    throw SceneError(scene.file, scene.line_of("boundary." + outward_name),
+                     "boundary." + outward_name,
+                     std::string(where) + why +
+                         ". Only a component the edge's σ_nn, σ_nt fix alone, at the same "
+                         "constant value (a roller's stress_xy = 0 at the corner of a free edge "
+                         "of normal ±x or ±y), may be prescribed with it");
+  }
+}
+}  // namespace
+
 void link_outward_edges(const Scene& scene, const std::vector<BoundaryGroup>& groups_all,
                         InitialState& s) {
   const std::size_t n = s.size();
@@ -155,7 +211,12 @@ void link_outward_edges(const Scene& scene, const std::vector<BoundaryGroup>& gr
     const bool prev_on = on_edge(prev[i]), next_on = on_edge(next[i]);
     s.edge_prev[i] = prev_on || !next_on ? prev[i] : int(i);
     s.edge_next[i] = next_on || !prev_on ? next[i] : int(i);
+    check_frame_implies_stresses(scene, groups_all, s, i);
   }
+  // The stress components an outward edge's frame implies are held by the frame (it turns with
+  // the body; an x/y component would not).
+  for (auto& c : s.combinations)
+    if (c.traction_axis == BoundaryCombination::OUTWARD) c.mask &= ~STRESS_BITS;
 }
 
 }  // namespace tsph::detail

@@ -78,6 +78,7 @@ void add_run_figures(RunSummary& sum, const RunContext& run, const S& solver) {
   sum.extra.emplace_back("support_radius_m", run.scene.support_radius());
   sum.extra.emplace_back("neighbour_pairs", double(solver.pair_count()));
   sum.extra.emplace_back("fpm_fallbacks", double(solver.fpm_fallbacks()));
+  sum.extra.emplace_back("correction_conditioning_min", solver.worst_conditioning());
   sum.extra.emplace_back("dropped_cells", double(run.init.mesh.dropped));
   sum.extra.emplace_back("retriangulations", double(solver.retriangulations()));
 }

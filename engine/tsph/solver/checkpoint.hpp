@@ -43,6 +43,7 @@ void save_state(const State& st, Checkpoint& c) {
   c.integers["solver.step"] = {st.step};
   c.integers["solver.retriangulations"] = {st.retriangulations};
   c.reals["solver.time"] = {st.t};
+  c.reals["solver.worst_conditioning"] = {st.worst_conditioning};
 }
 
 /// Continues from a saved state (same scene, same initial state).
@@ -111,6 +112,8 @@ void restore_state(State& st, const Checkpoint& c) {
   st.step = long(step);
   st.retriangulations = int(c.integer("solver.retriangulations").at(0));
   st.t = t;
+  if (c.reals.count("solver.worst_conditioning"))
+    st.worst_conditioning = c.real("solver.worst_conditioning").at(0);
   update_geometry(st);  // recomputes the volumes from the restored positions, as the run did
   update_weights(st);
 }

@@ -167,6 +167,8 @@ class Solver {
   std::size_t virtual_count() const { return s_.virt.size(); }
   std::size_t pair_count() const { return s_.to_virtual.list.pairs() + s_.to_real.list.pairs(); }
   int fpm_fallbacks() const { return s_.fpm_fallbacks; }
+  /// The least det(M)/τ^d of any correction matrix so far (1: isotropic; docs/numerics.md).
+  double worst_conditioning() const { return s_.worst_conditioning; }
   const std::vector<std::string>& log() const { return s_.log; }
   int retriangulations() const { return s_.retriangulations; }
 

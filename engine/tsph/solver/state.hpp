@@ -80,6 +80,7 @@ struct SolverState {
   // The pairs, the boundaries, the treatments.
   PairWeights<Dim, Scalar, Mem> to_virtual, to_real;
   int fpm_fallbacks = 0;
+  double worst_conditioning = 1;  // min over the run's weights of det(M)/τ^d, both directions
   BoundaryConditions<Dim, Scalar, Mem> boundary;
   TipFilter<Dim, Scalar, Mem> tip_filter;
   TipFaces<Mem> tip_faces;

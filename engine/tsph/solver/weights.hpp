@@ -5,6 +5,7 @@
 #include <Kokkos_Core.hpp>
 
 #include <algorithm>
+#include <cstdio>
 #include <string>
 
 #include "tsph/kernels/crack_visibility.hpp"
@@ -53,6 +54,12 @@ void for_targets(const State& s, const char* name, const Weights& w, std::size_t
   for_targets_with(s, name, w.cached(), n, add, finish);
 }
 
+inline std::string weights_number(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
+}
+
 template <class State, class Set>
 void check_weights(const State& s, const WeightReport& r, const Set& set, const char* which) {
   if (r.singular_target < 0) return;
@@ -61,8 +68,9 @@ void check_weights(const State& s, const WeightReport& r, const Set& set, const 
       std::string("at step ") + std::to_string(s.step) + ": the correction matrix of " + which +
           " particle " + std::to_string(r.singular_target) + " at " +
           position_text(h, r.singular_target) + " is singular or badly conditioned (" +
-          std::to_string(r.singular_neighbours) +
-          " neighbours): raise kernel.support_ratio or check the particle layout",
+          std::to_string(r.singular_neighbours) + " neighbours; the least det(M)/τ^d is " +
+          weights_number(r.worst_conditioning) + ", below " + weights_number(CONDITIONING_FLOOR) +
+          "): raise kernel.support_ratio or check the particle layout",
       "kernel.support_ratio");
 }
 
@@ -70,16 +78,17 @@ template <class State, class VisV, class VisR>
 void weights_with(State& s, const VisV& vis_v, const VisR& vis_r) {
   constexpr int Dim = State::Dim;
   using Scalar = typename State::Scalar;
-  check_weights(s,
-                compute_pair_weights<Dim, Scalar>(
-                    s.exec, s.virt.positions(), s.virt.size(), s.real.positions(), s.real.volume(),
-                    s.real.size(), s.radius, s.virtual_rule, s.to_virtual, vis_v),
-                s.virt, "virtual");
+  const auto rv = compute_pair_weights<Dim, Scalar>(
+      s.exec, s.virt.positions(), s.virt.size(), s.real.positions(), s.real.volume(), s.real.size(),
+      s.radius, s.virtual_rule, s.to_virtual, vis_v);
+  check_weights(s, rv, s.virt, "virtual");
   const auto r = compute_pair_weights<Dim, Scalar>(
       s.exec, s.real.positions(), s.real.size(), s.virt.positions(), s.virt.volume(), s.virt.size(),
       s.radius, s.real_rule, s.to_real, vis_r);
   check_weights(s, r, s.real, "real");
   s.fpm_fallbacks = r.fpm_fallbacks;
+  s.worst_conditioning =
+      std::min({s.worst_conditioning, rv.worst_conditioning, r.worst_conditioning});
 }
 
 /// Both directions' weights from the current positions and volumes.

@@ -41,6 +41,7 @@ struct TargetCorrection {
   Scalar beta[Dim] = {};
   Scalar big_g[Dim] = {};     // G = M⁻¹ Σ g
   bool singular = false;      // M singular or badly conditioned: the run must stop
+  Scalar conditioning = 1;    // det(M)/τ^d (τ = tr(M)/d): 1 when isotropic, → 0 when singular
   bool fpm_fallback = false;  // FPM asked for but ill-conditioned: Shepard used
 
   KOKKOS_INLINE_FUNCTION Scalar value_weight(Scalar w, const Scalar (&g)[Dim]) const {
@@ -56,21 +57,31 @@ struct TargetCorrection {
   }
 };
 
+/// The least det(M)/τ^d a correction matrix may have (τ = tr(M)/d; 1 when M is isotropic; 0.01
+/// is an eigenvalue ratio of about 1/400 in 2D). Chosen from `./tsph study envelope --count 800`
+/// run with this floor at 1e-10 (docs/method.md §3.6): of the runs whose least value was below
+/// 0.01, 94 % blew up, most within 100 steps (the corrected gradient's weights grow as M⁻¹ and
+/// outrun any time step), and the rest lost over 94 % of their energy.
+inline constexpr double CONDITIONING_FLOOR = 0.01;
+
 /// d×d inverse with the singularity test of docs/numerics.md: τ = tr(M)/d, singular when
-/// τ ≤ 0 or det(M) ≤ 1e-10 τ^d.
+/// τ ≤ 0 or det(M) < CONDITIONING_FLOOR τ^d. `conditioning` = det(M)/τ^d (0 when τ ≤ 0).
 template <int Dim, class Scalar>
-KOKKOS_INLINE_FUNCTION bool invert_correction(const Scalar (&m)[Dim][Dim],
-                                              Scalar (&inv)[Dim][Dim]) {
+KOKKOS_INLINE_FUNCTION bool invert_correction(const Scalar (&m)[Dim][Dim], Scalar (&inv)[Dim][Dim],
+                                              Scalar& conditioning) {
   Scalar tau = 0;
   for (int d = 0; d < Dim; ++d) tau += m[d][d];
   tau /= Dim;
+  conditioning = 0;
   if (!(tau > 0)) return false;
   if constexpr (Dim == 1) {
+    conditioning = 1;
     inv[0][0] = 1 / m[0][0];
     return true;
   } else if constexpr (Dim == 2) {
     const Scalar det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-    if (!(det > Scalar(1e-10) * tau * tau)) return false;
+    conditioning = det / (tau * tau);
+    if (!(conditioning >= Scalar(CONDITIONING_FLOOR))) return false;
     const Scalar id = 1 / det;
     inv[0][0] = m[1][1] * id;
     inv[0][1] = -m[0][1] * id;
@@ -82,7 +93,8 @@ KOKKOS_INLINE_FUNCTION bool invert_correction(const Scalar (&m)[Dim][Dim],
     const Scalar c01 = m[1][2] * m[2][0] - m[1][0] * m[2][2];
     const Scalar c02 = m[1][0] * m[2][1] - m[1][1] * m[2][0];
     const Scalar det = m[0][0] * c00 + m[0][1] * c01 + m[0][2] * c02;
-    if (!(det > Scalar(1e-10) * tau * tau * tau)) return false;
+    conditioning = det / (tau * tau * tau);
+    if (!(conditioning >= Scalar(CONDITIONING_FLOOR))) return false;
     const Scalar id = 1 / det;
     inv[0][0] = c00 * id;
     inv[1][0] = c01 * id;
@@ -110,7 +122,7 @@ KOKKOS_INLINE_FUNCTION TargetCorrection<Dim, Scalar> make_correction(const Momen
     c.alpha = 1;
     return c;
   }
-  if (!invert_correction<Dim, Scalar>(mo.m, c.minv)) {
+  if (!invert_correction<Dim, Scalar>(mo.m, c.minv, c.conditioning)) {
     c.singular = true;
     return c;
   }
