@@ -157,8 +157,8 @@ TEST(Cantilever, TimoshenkoReference) {
 TEST(Cantilever, FirstModePeriodConvergesToTimoshenko) {
   // Fixed particles (the linear problem), 41 × 5, 81 × 9, 161 × 17 particles, 3 s (2.4 periods):
   // the fitted tip period converges at second order, and its Richardson extrapolation lands on
-  // Timoshenko's period. Measured: 1.37619, 1.28011, 1.25571 s (order 1.98), extrapolated
-  // 1.24741 s against 1.24776 s (0.03 % short).
+  // Timoshenko's period. Measured: 1.37689, 1.28022, 1.25571 s (order 1.98), extrapolated
+  // 1.24739 s against 1.24776 s (0.03 % short).
   std::vector<double> T;
   for (const char* count : {"[41,5]", "[81,9]", "[161,17]"}) {
     const std::string dir = std::string("period_") + count;
@@ -182,9 +182,9 @@ TEST(Cantilever, FirstModePeriodConvergesToTimoshenko) {
 
 TEST(Cantilever, MovingParticlesFourPeriods) {
   // The case as it is (moving particles, Jaumann, field advection, outward free edges), 5 s: no
-  // warning, the energy within 5 % (measured −2.19 %, never above E(0)), the period that of the
+  // warning, the energy within 5 % (measured −2.25 %, never above E(0)), the period that of the
   // fixed-particle run at the same spacing within 0.5 % (the geometric nonlinearity of a ±0.18 m
-  // swing is small; measured 1.27995 against 1.28007 s).
+  // swing is small; measured 1.28007 against 1.28019 s).
   const auto moving = run(tsph::load_scene(case_path(), {"time.end_s=5.0"}), "moving");
   ASSERT_EQ(moving.status, "ok") << moving.message;
   EXPECT_TRUE(moving.warnings.empty()) << moving.warnings.front();
@@ -219,10 +219,10 @@ TEST(Cantilever, OwnVelocityAdvectionCrossesNearTheClampAndSaysSo) {
 TEST(Cantilever, LongRunGrowsAModeAtKappa18AndTheGuardStopsIt) {
   // Failure shown, and caught: fixed particles, 81 × 9, κ = 1.8, C = 0.8, 40 s (32 periods). The
   // energy falls slowly for 16 periods (−2.6 % at 21 s), then a mode grows and the energy
-  // guard stops the run at 27.9 s (25 % of E(0) created since its low; the tenfold bound of
-  // before: 35.2 s). Not the clamp's corners and not the free end's (the same with either treated
+  // guard stops the run at 28.0 s (25 % of E(0) created since its low; the tenfold bound of
+  // before: 35.5 s). Not the clamp's corners and not the free end's (the same with either treated
   // otherwise, docs/results/stability/cantilever.md); C = 0.5 delays it to 47.3 s. With κ = 1.4 the
-  // same 40 s complete, never above E(0), but lose 55.9 % of the energy.
+  // same 40 s complete, never above E(0), but lose 55.8 % of the energy.
   const auto r =
       run(tsph::load_scene(case_path(), {"effects=[]", "time.end_s=40.0", "output.probe_every=1000",
                                          "output.energy_every=2000"}),
@@ -252,7 +252,7 @@ TEST(Cantilever, LongRunGrowsAModeAtKappa18AndTheGuardStopsIt) {
 TEST(Cantilever, AxisStressPairsAreTractionEdges) {
   // Free edges written as stress_yy = stress_xy = 0 (stress_xx = stress_xy = 0 at the end)
   // without traction_normal are traction edges, σ_tt by the constrained law (docs/method.md §5.4).
-  // Fixed particles, 41 × 5, 3 s: the energy within 5 % (measured −3.1 %). Before the rule the
+  // Fixed particles, 41 × 5, 3 s: the energy within 5 % (measured −3.07 %). Before the rule the
   // same scene gained energy until the runaway guard stopped it at 1.05 s.
   const auto r = run(tsph::load_scene(test_scene("cantilever_axis_pairs")), "axis_pairs");
   ASSERT_EQ(r.status, "ok") << r.message;
@@ -279,8 +279,9 @@ TEST(Cantilever, AxisTractionEdgeThatTurnsIsWarned) {
 
 TEST(Cantilever, ClampedCornerOfAnOutwardEdgeTakesTheEdgesNormal) {
   // Outward free edges whose groups reach the clamp's corners: there the normal is the edge's own,
-  // from its neighbour on the free edge, not the bisector of the clamped and the free side; at the
-  // free end's corners (both sides outward) it stays the bisector.
+  // from its neighbour on the free edge, not the bisector of the clamped and the free side; the
+  // free end's corners (both sides outward) are corners of the edge, traction-free on both facets,
+  // so σ = 0 there, as at the axis pairs' corners (the union of both groups).
   const tsph::Scene scene = tsph::load_scene(test_scene("cantilever_outward_corners"));
   const tsph::InitialState init = tsph::build_initial_state(scene);
   int clamp_corners = 0, free_corners = 0;
@@ -298,8 +299,9 @@ TEST(Cantilever, ClampedCornerOfAnOutwardEdgeTakesTheEdgesNormal) {
   EXPECT_EQ(clamp_corners, 2);
   EXPECT_EQ(free_corners, 2);
   // The run, 3 s: with the bisector at the clamped corners the energy fell by 30 %; with the edge's
-  // normal it changes by −3.3 %, close to the axis-pair run's −3.1 % (the same conditions at the
-  // clamp's corners).
+  // normal, and the free end's corners held on both facets, it changes by −3.07 %, as the axis
+  // pairs' run does (the same conditions at every corner: equal to round-off; with the bisector at
+  // the free end's corners it was −3.3 %).
   const auto r = run(scene, "outward_corners");
   ASSERT_EQ(r.status, "ok") << r.message;
   const auto axis = run(tsph::load_scene(test_scene("cantilever_axis_pairs")), "axis_pairs_ref");
@@ -309,7 +311,7 @@ TEST(Cantilever, ClampedCornerOfAnOutwardEdgeTakesTheEdgesNormal) {
   std::cout << "[ measured ] outward edges through the clamp's corners: energy change " << d
             << " (axis pairs " << d_axis << ")\n";
   EXPECT_LT(std::abs(d), 0.05);
-  EXPECT_NEAR(d, d_axis, 0.01);
+  EXPECT_NEAR(d, d_axis, 1e-12);
 }
 
 TEST(Cantilever, ResultsDoNotDependOnScaleOrOrientation) {

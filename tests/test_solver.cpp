@@ -336,7 +336,8 @@ TEST(PositionRelaxation, ChangesTheRunFarAboveTheComparisonsTolerance) {
 
 /// The jittered plate clamped on its left side, its other three sides traction_normal = "outward"
 /// edges with a ramped σ_nn: at the clamp's two corners the edge's normal is its own, from its
-/// neighbour on the edge (initial_state/combinations.cpp), at the far corners the bisector. The
+/// neighbour on the edge (initial_state/combinations.cpp); the far corners are corners of the
+/// edge, where both facets carry the ramp and so the whole stress (turning_edges.hpp). The
 /// reference finds the corners on its own; with the engine's rule removed both comparisons fail
 /// (checked: at the particle next to a clamped corner).
 Scene clamped_plate_outward() {
@@ -361,6 +362,15 @@ Scene clamped_plate_outward() {
     one_sided += init.edge_prev.size() == init.size() &&
                  (init.edge_prev[i] == int(i) || init.edge_next[i] == int(i));
   EXPECT_EQ(one_sided, 2) << "the clamp's two corners";
+  int corners = 0;  // both neighbours on the edge, its facets turning by more than 45°
+  for (std::size_t i = 0; i < init.size() && init.edge_prev.size() == init.size(); ++i) {
+    const int p = init.edge_prev[i], q = init.edge_next[i];
+    if (p < 0 || p == int(i) || q == int(i)) continue;
+    const double ax = init.x[i] - init.x[p], ay = init.y[i] - init.y[p];
+    const double bx = init.x[q] - init.x[i], by = init.y[q] - init.y[i];
+    corners += ax * bx + ay * by < std::sqrt(0.5) * std::hypot(ax, ay) * std::hypot(bx, by);
+  }
+  EXPECT_EQ(corners, 2) << "the far corners";
   return s;
 }
 TEST(ReferenceVsParallel, ClampedPlateOutwardEdgesFixed) { compare_with_reference<2, E<false, false>>(clamped_plate_outward()); }

@@ -160,10 +160,10 @@ TEST(StepMatrix, BreathingDiskGrowsOnlyBelowItsSmallCourantLimit) {
 
 TEST(StepMatrix, CantileverLongRunGrowsAtTheTopOddModesRate) {
   // The case's long run (fixed particles, 81 × 9, κ = 1.8, C = 0.8) is stopped by the runaway
-  // guard at 35.2 s (Cantilever.LongRunGrowsAModeAtKappa18AndTheGuardStopsIt). The bending
+  // guard at 35.5 s (Cantilever.LongRunGrowsAModeAtKappa18AndTheGuardStopsIt). The bending
   // motion is odd under the mirror across the beam, so it excites only odd modes; the top odd
-  // eigenvalue predicts the growth, γ = 0.2369 /s (numpy), and the run's energy where the mode
-  // dominates (2 E(0) < E < 9 E(0)) grows as e^{2γt} with γ = 0.2368 /s. At 41 × 5 no odd mode
+  // eigenvalue predicts the growth, γ = 0.2347 /s (numpy), and the run's energy where the mode
+  // dominates (2 E(0) < E < 9 E(0)) grows as e^{2γt} with γ = 0.2358 /s. At 41 × 5 no odd mode
   // grows, and the same run completes 60 s (step_matrix.md).
   const tsph::Scene scene = load("cantilever", {});
   const StepMatrix m = tsph::step_matrix<2>(scene);

@@ -14,7 +14,8 @@ its first bending mode) run with $TSPH_BUILD/engine/tsph-engine:
    particles, 10 s): which of the corner's stresses makes the energy grow;
 4. the case with the particles moved by their own velocities (time.advection = "trapezoid");
 5. long runs, 60 s (48 periods), at 81 × 9: fixed particles at κ = 1.8 (C = 0.8 and 0.5) and
-   1.4, with the free end's corners held by σ = 0, with the clamp's corners in the free edges,
+   1.4, with the free end's corners held by axis groups σ = 0 (the condition the outward edges'
+   corners impose themselves: the same run), with the clamp's corners in the free edges,
    and the case itself.
 
 Writes DIR (default docs/results/stability/): cantilever.csv (one row per run), cantilever.png and
@@ -161,7 +162,8 @@ def main():
                               f"where = {{ box_m = [0.0, {y}, 0.0, {y}], tol_m = 1e-3 }}\n"
                               f"{comp} = 0.0\n")
             jobs.append((f"corner {comp}", path, fixed))
-        # The free end's corners held by σ = 0 (all three) instead of the outward edges.
+        # The free end's corners held by axis groups σ = 0 (all three) instead of the outward
+        # edges' own corner treatment, which imposes the same (docs/method.md §5.4).
         path = os.path.join(tmp, "end_corners.toml")
         with open(CASE) as src, open(path, "w") as dst:
             text = src.read()
@@ -269,7 +271,7 @@ def main():
     for label, what in (("long 1.8 C 0.8", "fixed, κ = 1.8, C = 0.8 (the case's)"),
                         ("long 1.8 C 0.5", "fixed, κ = 1.8, C = 0.5"),
                         ("long 1.4 C 0.8", "fixed, κ = 1.4, C = 0.8"),
-                        ("long end corners", "fixed, κ = 1.8, the free end's corners σ = 0"),
+                        ("long end corners", "fixed, κ = 1.8, the free end's corners σ = 0 as axis groups"),
                         ("long clamp corners", "fixed, κ = 1.8, the clamp's corners in the free edges"),
                         ("long moving", "the case: moving particles, κ = 1.8")):
         x, e, _ = by[label]

@@ -23,7 +23,10 @@
 //   σ'_nt replaced; §5.4: σ_tt^{n+1} = (Qⁿᵀσⁿ Qⁿ)_tt + ν̄(σ_nn^{n+1} − (Qⁿᵀσⁿ Qⁿ)_nn) + Δt Ē t·L·t,
 //   σ^{n+1} = Q^{n+1} [σ_nn σ_nt; σ_nt σ_tt] Q^{n+1}ᵀ. A wall (velocity = { normal = v }) keeps
 //   σ_nn and σ_tt and prescribes σ_nt and v·n instead, at t^{n+½} in Q^{n+½} and at t^{n+1} (no
-//   constrained law) in Q^{n+1}; v ← v + (v_n − v·n) n.
+//   constrained law) in Q^{n+1}; v ← v + (v_n − v·n) n. A stress another group prescribes at an
+//   outward particle is not imposed (the frame holds it). At a corner of an outward traction edge
+//   (both neighbours on it, its facets p → i and i → q turning by more than 45° initially) σ is
+//   the least-squares fit of (σ_nn, σ_nt) on both facets (Eigen's QR), at t^{n+½} and t^{n+1}.
 // - 1D: prescriptions of velocity_y, stress_yy, stress_xy are ignored (they have no slot).
 // - time.step2_geometry = "midpoint" (moving particles only): step 2's L and stress gradients are
 //   mapped to the positions at t^{n+½}, L ← L F⁻¹, ∇σ_c ← F⁻ᵀ ∇σ_c, F = I + ½Δt L.
@@ -231,8 +234,28 @@ struct Prescription {
   std::vector<int> traction_axes;  // normal axis of each traction group holding the particle
   const BoundaryGroup* outward = nullptr;  // a traction_normal = "outward" group holding it
   int prev = -1, next = -1;                // its neighbours along the boundary of the mesh
+  bool corner = false;  // an outward particle whose two facets turn by more than 45° there
   bool has(Component c) const { return f[int(c)] != nullptr; }
 };
+
+/// The stress that best carries (σ_nn, σ_nt) on both facets of a corner, of outward normals a
+/// and b: the least-squares solution of the four conditions on (σ_xx, σ_yy, σ_xy).
+std::array<double, 3> corner_stress(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double snn,
+                                    double snt) {
+  Eigen::Matrix<double, 4, 3> A;
+  Eigen::Vector4d rhs;
+  int row = 0;
+  for (const Eigen::Vector2d& n : {a, b}) {
+    const Eigen::Vector2d t(-n(1), n(0));
+    // n·σ·n and n·σ·t, linear in (σ_xx, σ_yy, σ_xy).
+    A.row(row) << n(0) * n(0), n(1) * n(1), 2 * n(0) * n(1);
+    rhs(row++) = snn;
+    A.row(row) << n(0) * t(0), n(1) * t(1), n(0) * t(1) + n(1) * t(0);
+    rhs(row++) = snt;
+  }
+  const Eigen::Vector3d x = A.colPivHouseholderQr().solve(rhs);
+  return {x(0), x(1), x(2)};
+}
 
 double& slot(std::array<double, 2>& v, std::array<double, 3>& s, int c) {
   return c < 2 ? v[c] : s[c - 2];
@@ -476,6 +499,19 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
     const bool next_on = pre[pre[i].next].outward != nullptr;  // in place is safe
     if (!prev_on && next_on) pre[i].prev = i;
     if (!next_on && prev_on) pre[i].next = i;
+    // The frame holds σ_nn, σ_nt; a stress component another group prescribes there (a roller's
+    // σ_xy at the corner it shares with the edge) is the frame's own, and is not imposed.
+    for (Component c : {Component::StressXX, Component::StressYY, Component::StressXY})
+      pre[i].f[int(c)] = nullptr;
+  }
+  // Corners of outward edges: the facets p → i and i → q turn by more than 45° at i.
+  for (int i = 0; i < N; ++i) {
+    const int p = pre[i].prev, q = pre[i].next;
+    if (!pre[i].outward || p == i || q == i) continue;
+    const Vec xp(initial.x[p][0], initial.x[p][1]), xi(initial.x[i][0], initial.x[i][1]);
+    const Vec xq(initial.x[q][0], initial.x[q][1]);
+    const Vec ta = (xi - xp).normalized(), tb = (xq - xi).normalized();
+    pre[i].corner = ta.dot(tb) < std::sqrt(0.5);
   }
 
   // Geometry and masses.
@@ -572,6 +608,7 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
 
     // Frames of the outward edges at tⁿ, t^{n+½}, t^{n+1}: columns n, t.
     std::vector<std::array<Mat, 3>> frame(N);
+    std::vector<std::array<std::array<Vec, 2>, 3>> facets(N);  // corners: the two facet normals
     for (int i = 0; i < N; ++i) {
       if (!pre[i].outward) continue;
       const int p = pre[i].prev, q = pre[i].next;
@@ -583,6 +620,12 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
         tan.normalize();
         frame[i][k].col(0) = Vec(tan(1), -tan(0));
         frame[i][k].col(1) = tan;
+        if (!pre[i].corner) continue;
+        const auto at = [&](int j) {
+          return Vec(st.x[j][0] + taus[k] * st.v[j][0], st.x[j][1] + taus[k] * st.v[j][1]);
+        };
+        const Vec ta = (at(i) - at(p)).normalized(), tb = (at(q) - at(i)).normalized();
+        facets[i][k] = {Vec(ta(1), -ta(0)), Vec(tb(1), -tb(0))};
       }
     }
     auto voigt = [](const Mat& m) { return std::array<double, 3>{m(0, 0), m(1, 1), m(0, 1)}; };
@@ -600,7 +643,11 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
       for (int c = 0; c < (dim == 1 ? 1 : 3); ++c)
         sb[c] = value(op, [&](int K) { return sv[K][c]; });
       impose(dim, pre[i], t_half, vb, sb);
-      if (pre[i].outward) {
+      if (pre[i].corner && !pre[i].outward->turning.wall) {
+        const TurningFrame& tf = pre[i].outward->turning;
+        sb = corner_stress(facets[i][1][0], facets[i][1][1], tf.stress_nn(t_half),
+                           tf.stress_nt(t_half));
+      } else if (pre[i].outward) {
         const TurningFrame& tf = pre[i].outward->turning;
         const Mat& Q = frame[i][1];
         Mat local = Q.transpose() * tensor(sb) * Q;
@@ -653,6 +700,10 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
         local(0, 1) = local(1, 0) = tf.stress_nt(t_new);
         snew[i] = voigt(Q * local * Q.transpose());
         set_normal_velocity(Q.col(0), tf.velocity_n(t_new), vnew[i]);
+      } else if (pre[i].corner) {  // all three stresses prescribed: no constrained law
+        const TurningFrame& tf = pre[i].outward->turning;
+        snew[i] = corner_stress(facets[i][2][0], facets[i][2][1], tf.stress_nn(t_new),
+                                tf.stress_nt(t_new));
       } else if (pre[i].outward) {
         const Mat old = frame[i][0].transpose() * tensor(st.sigma[i]) * frame[i][0];
         const Vec t_half_dir = frame[i][1].col(1);

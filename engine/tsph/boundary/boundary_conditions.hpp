@@ -174,14 +174,25 @@ class BoundaryConditions {
       Kokkos::parallel_for(
           "tsph::boundary::edge_frames", Kokkos::RangePolicy<ExecSpace>(exec, 0, edges.size()),
           KOKKOS_LAMBDA(const int e) {
-            const int p = edges.prev(e), q = edges.next(e);
+            const int p = edges.prev(e), q = edges.next(e), i = edges.particle(e);
             const Scalar tau[3] = {Scalar(0), h, f};
             for (int k = 0; k < 3; ++k) {
+              const Scalar px = xs[0](p) + tau[k] * vs[0](p), py = xs[1](p) + tau[k] * vs[1](p);
+              const Scalar qx = xs[0](q) + tau[k] * vs[0](q), qy = xs[1](q) + tau[k] * vs[1](q);
               Scalar nx, ny;
-              edge_normal(xs[0](p) + tau[k] * vs[0](p), xs[1](p) + tau[k] * vs[1](p),
-                          xs[0](q) + tau[k] * vs[0](q), xs[1](q) + tau[k] * vs[1](q), nx, ny);
+              edge_normal(px, py, qx, qy, nx, ny);
               edges.frame(e, 2 * k) = nx;
               edges.frame(e, 2 * k + 1) = ny;
+              if (edges.corner(e)) {
+                const Scalar ix = xs[0](i) + tau[k] * vs[0](i), iy = xs[1](i) + tau[k] * vs[1](i);
+                Scalar ax, ay, bx, by;
+                edge_normal(px, py, ix, iy, ax, ay);
+                edge_normal(ix, iy, qx, qy, bx, by);
+                edges.facet(e, 4 * k) = ax;
+                edges.facet(e, 4 * k + 1) = ay;
+                edges.facet(e, 4 * k + 2) = bx;
+                edges.facet(e, 4 * k + 3) = by;
+              }
             }
           });
     }

@@ -8,6 +8,7 @@
 // calls half() and full() for a particle of such an edge.
 #include <Kokkos_Core.hpp>
 
+#include <cmath>
 #include <vector>
 
 #include "tsph/initial_state.hpp"
@@ -22,6 +23,12 @@ struct CurvedEdges {
   // Per edge slot: the outward normal at tⁿ (0, 1), t^{n+½} (2, 3) and t^{n+1} (4, 5), from the
   // neighbours' positions xⁿ + τ vⁿ (τ = 0, Δt/2, Δt; τ = 0 for all three with fixed particles).
   Kokkos::View<Scalar* [6], Mem> frame;
+  // Per edge slot: 1 at a corner of the edge (its two facets turn by more than 45°, both on the
+  // edge), where a traction edge prescribes (σ_nn, σ_nt) on each facet and so the whole stress
+  // (corner_stress); 0 elsewhere. The facets' outward normals, prev → particle (0, 1) and
+  // particle → next (2, 3) at tⁿ, then the same at t^{n+½} (4-7) and t^{n+1} (8-11); corners only.
+  Kokkos::View<int*, Mem> corner;
+  Kokkos::View<Scalar* [12], Mem> facet;
   // Per boundary combination: σ_nn, σ_nt at t^{n+½} (0, 1) and t^{n+1} (2, 3); a wall's v·n at
   // t^{n+½} (4) and t^{n+1} (5).
   Kokkos::View<Scalar* [6], Mem> load;
@@ -62,9 +69,15 @@ struct CurvedEdges {
       at_full(i, combo, s_old, L, nu_bar, e_bar, dt, s);
   }
 
-  /// §5.2 in the edge frame: f_I keeps its σ_tt, σ_nn and σ_nt take the values at t^{n+½}.
+  /// §5.2 in the edge frame: f_I keeps its σ_tt, σ_nn and σ_nt take the values at t^{n+½}; at a
+  /// corner both facets' do (the whole stress).
   KOKKOS_INLINE_FUNCTION void at_half(int i, int combo, Scalar (&fs)[3]) const {
     const int e = slot(i);
+    if (corner(e)) {
+      corner_stress(facet(e, 4), facet(e, 5), facet(e, 6), facet(e, 7), load(combo, 0),
+                    load(combo, 1), fs);
+      return;
+    }
     const Scalar nx = frame(e, 2), ny = frame(e, 3);
     Scalar snn, snt, stt;
     stress_to_frame(nx, ny, fs, snn, snt, stt);
@@ -106,6 +119,11 @@ struct CurvedEdges {
                                       const Scalar (&L)[2][2], Scalar nu_bar, Scalar e_bar,
                                       Scalar dt, Scalar (&s)[3]) const {
     const int e = slot(i);
+    if (corner(e)) {  // all three components prescribed: no constrained law
+      corner_stress(facet(e, 8), facet(e, 9), facet(e, 10), facet(e, 11), load(combo, 2),
+                    load(combo, 3), s);
+      return;
+    }
     Scalar snn_old, snt_old, stt_old;
     stress_to_frame(frame(e, 0), frame(e, 1), s_old, snn_old, snt_old, stt_old);
     const Scalar snn = load(combo, 2), snt = load(combo, 3);
@@ -128,6 +146,8 @@ CurvedEdges<Scalar, Mem> make_curved_edges(const InitialState& init, std::size_t
   c.next = Kokkos::View<int*, Mem>("tsph::edge::next", m);
   c.slot = Kokkos::View<int*, Mem>("tsph::edge::slot", m > 0 ? init.size() : 0);
   c.frame = Kokkos::View<Scalar* [6], Mem>("tsph::edge::frame", m);
+  c.corner = Kokkos::View<int*, Mem>("tsph::edge::corner", m);
+  c.facet = Kokkos::View<Scalar* [12], Mem>("tsph::edge::facet", m);
   c.load = Kokkos::View<Scalar* [6], Mem>("tsph::edge::load", combinations);
   c.kind = Kokkos::View<int*, Mem>("tsph::edge::kind", combinations);
   auto hk = Kokkos::create_mirror_view(c.kind);
@@ -138,13 +158,23 @@ CurvedEdges<Scalar, Mem> make_curved_edges(const InitialState& init, std::size_t
   auto hv = Kokkos::create_mirror_view(c.prev);
   auto hn = Kokkos::create_mirror_view(c.next);
   auto hs = Kokkos::create_mirror_view(c.slot);
+  auto hc = Kokkos::create_mirror_view(c.corner);
   Kokkos::deep_copy(hs, -1);
   for (std::size_t e = 0; e < m; ++e) {
-    hp(e) = ids[e];
-    hv(e) = init.edge_prev[ids[e]];
-    hn(e) = init.edge_next[ids[e]];
-    hs(ids[e]) = int(e);
+    const int i = ids[e], p = init.edge_prev[i], q = init.edge_next[i];
+    hp(e) = i;
+    hv(e) = p;
+    hn(e) = q;
+    hs(i) = int(e);
+    hc(e) = 0;
+    if (p != i && q != i) {  // both neighbours on the edge: how far its facets turn at i
+      double ax, ay, bx, by;
+      edge_normal(init.x[p], init.y[p], init.x[i], init.y[i], ax, ay);
+      edge_normal(init.x[i], init.y[i], init.x[q], init.y[q], bx, by);
+      hc(e) = ax * bx + ay * by < std::sqrt(0.5) ? 1 : 0;
+    }
   }
+  Kokkos::deep_copy(c.corner, hc);
   Kokkos::deep_copy(c.particle, hp);
   Kokkos::deep_copy(c.prev, hv);
   Kokkos::deep_copy(c.next, hn);

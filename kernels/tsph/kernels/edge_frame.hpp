@@ -39,6 +39,40 @@ KOKKOS_INLINE_FUNCTION void stress_from_frame(Scalar nx, Scalar ny, Scalar snn, 
   s[voigt::XY] = (snn - stt) * nx * ny + snt * (nx * nx - ny * ny);
 }
 
+/// The stress at a corner of a traction edge, where its two facets, of outward normals a and b,
+/// turn by a finite angle: both facets carry the prescribed (σ_nn, σ_nt), four conditions on the
+/// three components, solved in the least-squares sense (exact when they agree: traction-free
+/// faces give σ = 0, σ_nn = q and σ_nt = 0 on both give σ = q I).
+template <class Scalar>
+KOKKOS_INLINE_FUNCTION void corner_stress(Scalar ax, Scalar ay, Scalar bx, Scalar by, Scalar snn,
+                                          Scalar snt, Scalar (&s)[3]) {
+  Scalar m[3][3] = {}, r[3] = {};
+  const Scalar n[2][2] = {{ax, ay}, {bx, by}};
+  for (int f = 0; f < 2; ++f) {
+    const Scalar nx = n[f][0], ny = n[f][1];
+    // σ_nn and σ_nt as rows over (σ_xx, σ_yy, σ_xy), as stress_to_frame computes them.
+    const Scalar row[2][3] = {{nx * nx, ny * ny, 2 * nx * ny},
+                              {-nx * ny, nx * ny, nx * nx - ny * ny}};
+    const Scalar rhs[2] = {snn, snt};
+    for (int k = 0; k < 2; ++k)
+      for (int i = 0; i < 3; ++i) {
+        r[i] += row[k][i] * rhs[k];
+        for (int j = 0; j < 3; ++j) m[i][j] += row[k][i] * row[k][j];
+      }
+  }
+  const Scalar c00 = m[1][1] * m[2][2] - m[1][2] * m[2][1];
+  const Scalar c01 = m[1][2] * m[2][0] - m[1][0] * m[2][2];
+  const Scalar c02 = m[1][0] * m[2][1] - m[1][1] * m[2][0];
+  const Scalar det = m[0][0] * c00 + m[0][1] * c01 + m[0][2] * c02;
+  const Scalar c11 = m[0][0] * m[2][2] - m[0][2] * m[2][0];
+  const Scalar c12 = m[0][1] * m[2][0] - m[0][0] * m[2][1];
+  const Scalar c22 = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+  // m is symmetric: its cofactor matrix too.
+  s[voigt::XX] = (c00 * r[0] + c01 * r[1] + c02 * r[2]) / det;
+  s[voigt::YY] = (c01 * r[0] + c11 * r[1] + c12 * r[2]) / det;
+  s[voigt::XY] = (c02 * r[0] + c12 * r[1] + c22 * r[2]) / det;
+}
+
 /// Tangential stretching rate d_tt = t·L·t (= t·d·t) from L_ab = ∂v_a/∂x_b.
 template <class Scalar>
 KOKKOS_INLINE_FUNCTION Scalar tangential_rate(Scalar nx, Scalar ny, const Scalar (&L)[2][2]) {
