@@ -67,6 +67,11 @@ add_test(NAME cli.bad_scenes
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_bad_scenes.sh $<TARGET_FILE:tsph_cli>
                  ${CMAKE_CURRENT_SOURCE_DIR})
 
+# A run in a log: no OpenMP warning, no carriage return, nothing but the summary line.
+add_test(NAME cli.quiet_log
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_quiet.sh $<TARGET_FILE:tsph_cli>
+                 ${PROJECT_SOURCE_DIR}/cases)
+
 # VTK's own reader on a real run: the shock-bar output written by unit_cases (101 particles).
 add_test(NAME output.vtk_readback_run
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/vtk_readback.py

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -174,6 +175,41 @@ TEST(Output, ProgressTextFormat) {
   EXPECT_EQ(tsph::progress_text(1234, 5000, 1.23e-2, 5678.0),
             "step 1234/5000  t = 1.23e-02 s  5678 steps/s  ETA 1 s");
   EXPECT_EQ(tsph::progress_text(0, 10, 0.0, 0.0), "step 0/10  t = 0.00e+00 s  0 steps/s");
+}
+
+TEST(Output, ProgressTextWithEnergy) {
+  EXPECT_EQ(tsph::progress_text(10, 20, 1e-3, 100.0, 1.5),
+            "step 10/20  t = 1.00e-03 s  100 steps/s  ETA 0 s  E = 1.500000e+00");
+}
+
+TEST(Output, ProgressInALogIsFullLines) {
+  // Not a terminal: a full line per interval (0 here: every update), no carriage return, the
+  // energy asked for only when a line is printed, and a last line at the end.
+  int asked = 0;
+  const auto energy = [&] { return double(++asked); };
+  ::testing::internal::CaptureStderr();
+  {
+    tsph::ProgressLine log(100, true, 0.0, 0);
+    log.update(1, 0.1, energy);
+    log.update(2, 0.2, energy);
+    log.finish(energy);
+  }
+  const std::string out = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(out.find('\r'), std::string::npos) << out;
+  EXPECT_NE(out.find("tsph: step 2/100  t = 2.00e-01 s"), std::string::npos) << out;
+  EXPECT_NE(out.find("E = 3.000000e+00\n"), std::string::npos) << out;
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 3) << out;
+  EXPECT_EQ(asked, 3);
+  // A run shorter than the interval writes nothing and computes no energy.
+  asked = 0;
+  ::testing::internal::CaptureStderr();
+  {
+    tsph::ProgressLine quiet(100, true, 3600.0, 0);
+    quiet.update(1, 0.1, energy);
+    quiet.finish(energy);
+  }
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+  EXPECT_EQ(asked, 0);
 }
 
 TEST(Output, ProgressLineIsQuietWhenDisabled) {

@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <csignal>
+#include <cstdlib>
 #include <exception>
 #include <iostream>
 #include <memory>
@@ -162,6 +163,9 @@ int main(int argc, char** argv) {
     return refuse(e);
   }
 
+  // Unset, OpenMP leaves the threads unbound and Kokkos warns on every run; set it to what unset
+  // means. A user's own setting is kept.
+  ::setenv("OMP_PROC_BIND", "false", 0);
   Kokkos::InitArguments kargs;
   kargs.num_threads = a.threads;
   Kokkos::ScopeGuard kokkos(kargs);

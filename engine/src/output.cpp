@@ -5,6 +5,7 @@
 
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -302,20 +303,25 @@ void write_summary_json(const std::string& path, const RunSummary& summary) {
   write_file_atomic(path, summary_json(summary));
 }
 
-std::string progress_text(long step, long total_steps, double t, double steps_per_s) {
-  char buf[160];
+std::string progress_text(long step, long total_steps, double t, double steps_per_s,
+                          double energy) {
+  char buf[200];
   int len = std::snprintf(buf, sizeof buf, "step %ld/%ld  t = %.2e s  %.0f steps/s", step,
                           total_steps, t, steps_per_s);
   if (steps_per_s > 0 && total_steps >= step && len > 0 && len < static_cast<int>(sizeof buf)) {
     const double eta = static_cast<double>(total_steps - step) / steps_per_s;
-    std::snprintf(buf + len, sizeof buf - len, "  ETA %.0f s", eta);
+    len += std::snprintf(buf + len, sizeof buf - len, "  ETA %.0f s", eta);
   }
+  if (std::isfinite(energy) && len > 0 && len < static_cast<int>(sizeof buf))
+    std::snprintf(buf + len, sizeof buf - len, "  E = %.6e", energy);
   return buf;
 }
 
-ProgressLine::ProgressLine(long total_steps, bool enabled)
+ProgressLine::ProgressLine(long total_steps, bool enabled, double log_every_s, int terminal)
     : total_steps_(total_steps),
-      enabled_(enabled && ::isatty(2) == 1),
+      enabled_(enabled),
+      terminal_(terminal < 0 ? ::isatty(2) == 1 : terminal == 1),
+      log_every_s_(log_every_s),
       start_(Clock::now()),
       last_print_(start_) {}
 
@@ -323,33 +329,38 @@ ProgressLine::~ProgressLine() {
   finish();
 }
 
-void ProgressLine::update(long step, double t) {
-  if (!enabled_) return;
+bool ProgressLine::due(long step, double t) {
   if (first_step_ < 0) {
     first_step_ = step;
-    start_ = Clock::now();
+    start_ = last_print_ = Clock::now();
   }
   last_step_ = step;
   last_t_ = t;
   const auto now = Clock::now();
-  if (now - last_print_ < std::chrono::milliseconds(250)) return;
+  const auto every =
+      terminal_ ? std::chrono::duration<double>(0.25) : std::chrono::duration<double>(log_every_s_);
+  if (now - last_print_ < every) return false;
   last_print_ = now;
-  print(step, t);
+  return true;
 }
 
-void ProgressLine::print(long step, double t) {
+void ProgressLine::print(long step, double t, double energy) {
   const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
   const double rate = elapsed > 0 ? static_cast<double>(step - first_step_) / elapsed : 0.0;
-  // Trailing spaces blank out the rest of a longer previous line.
-  std::fprintf(stderr, "\r%s    ", progress_text(step, total_steps_, t, rate).c_str());
+  const std::string text = progress_text(step, total_steps_, t, rate, energy);
+  // On a terminal, trailing spaces blank out the rest of a longer previous line.
+  if (terminal_)
+    std::fprintf(stderr, "\r%s    ", text.c_str());
+  else
+    std::fprintf(stderr, "tsph: %s\n", text.c_str());
   std::fflush(stderr);
   printed_ = true;
 }
 
-void ProgressLine::finish() {
+void ProgressLine::finish_with(double energy) {
   if (!enabled_) return;
-  if (first_step_ >= 0) print(last_step_, last_t_);
-  if (printed_) std::fputc('\n', stderr);
+  if (first_step_ >= 0 && (terminal_ || printed_)) print(last_step_, last_t_, energy);
+  if (printed_ && terminal_) std::fputc('\n', stderr);
   enabled_ = false;
 }
 

@@ -9,6 +9,7 @@
 #include <array>
 #include <chrono>
 #include <cstddef>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -90,29 +91,51 @@ struct RunSummary {
 void write_summary_json(const std::string& path, const RunSummary& summary);
 std::string summary_json(const RunSummary& summary);
 
-/// `step 1234/5000  t = 1.23e-02 s  5678 steps/s  ETA 12 s`
-std::string progress_text(long step, long total_steps, double t, double steps_per_s);
+/// `step 1234/5000  t = 1.23e-02 s  5678 steps/s  ETA 12 s`, then `  E = 1.234567e+00` when
+/// `energy` is finite.
+std::string progress_text(long step, long total_steps, double t, double steps_per_s,
+                          double energy = std::numeric_limits<double>::quiet_NaN());
 
-/// A self-overwriting progress line on stderr, at most about 4 updates a second, and only when
-/// stderr is a terminal: logs and CI output stay clean.
+/// Progress on stderr. On a terminal, one self-overwriting line, at most about 4 updates a second;
+/// anywhere else (a batch log, a pipe), one full line every `log_every_s` seconds (LAMMPS' thermo
+/// output), so a short run writes nothing and a long one a few lines a minute.
 class ProgressLine {
  public:
-  ProgressLine(long total_steps, bool enabled);
+  /// `terminal`: 1 or 0 to say what stderr is, -1 to ask isatty.
+  ProgressLine(long total_steps, bool enabled, double log_every_s = 10.0, int terminal = -1);
   ~ProgressLine();
   ProgressLine(const ProgressLine&) = delete;
   ProgressLine& operator=(const ProgressLine&) = delete;
 
-  void update(long step, double t);
-  /// Prints the last state and ends the line; idempotent.
-  void finish();
+  /// `energy()` (the total energy) is called only when a line is printed.
+  template <class Energy>
+  void update(long step, double t, const Energy& energy) {
+    if (!enabled_ || !due(step, t)) return;
+    print(step, t, energy());
+  }
+  void update(long step, double t) {
+    update(step, t, [] { return std::numeric_limits<double>::quiet_NaN(); });
+  }
+  /// Prints the last state and ends the line (terminal; in a log only if a line was printed);
+  /// idempotent. `energy()` as for update.
+  template <class Energy>
+  void finish(const Energy& energy) {
+    finish_with(enabled_ && first_step_ >= 0 && (terminal_ || printed_)
+                    ? energy()
+                    : std::numeric_limits<double>::quiet_NaN());
+  }
+  void finish() { finish_with(std::numeric_limits<double>::quiet_NaN()); }
   bool active() const { return enabled_; }
 
  private:
   using Clock = std::chrono::steady_clock;
-  void print(long step, double t);
+  bool due(long step, double t);
+  void print(long step, double t, double energy);
+  void finish_with(double energy);
 
   long total_steps_;
-  bool enabled_;
+  bool enabled_, terminal_;
+  double log_every_s_;
   bool printed_ = false;
   Clock::time_point start_, last_print_;
   long first_step_ = -1;

@@ -148,6 +148,10 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   const auto& out = scene.output;
   const int guard_every = opt.guard_every > 0 ? opt.guard_every : out.guard_every;
   ProgressLine progress(time.steps, out.progress);
+  const auto total_energy = [&] {
+    const auto e = solver.energy();
+    return e.first + e.second;
+  };
   try {
     while (solver.step_count() < time.steps) {
       solver.step();
@@ -161,7 +165,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
       if (opt.write_files && opt.checkpoint_every > 0 && k % opt.checkpoint_every == 0 &&
           k != time.steps)
         checkpoint();
-      progress.update(k, solver.time());
+      progress.update(k, solver.time(), total_energy);
       if (opt.interrupt && *opt.interrupt && k < time.steps) {
         if (opt.write_files) checkpoint();
         sum.status = "interrupted";
@@ -171,7 +175,7 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
         break;
       }
     }
-    progress.finish();
+    progress.finish(total_energy);
   } catch (const RunFailure& f) {
     progress.finish();
     sum.status = "failed";
