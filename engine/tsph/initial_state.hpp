@@ -36,6 +36,10 @@ struct InitialState {
   // the body on the left going from edge_prev to edge_next (the cells are counter-clockwise);
   // -1 for every other particle. Fixed for the run (re-triangulation keeps particle identity).
   std::vector<int> edge_prev, edge_next;
+  /// Where an outward edge's boundary turns by more than 45° (the cosine between two facets'
+  /// normals below this) it has a corner: the corner treatment (turning_edges.hpp) and the check
+  /// that a corner is held on both sides (initial_state/checks.cpp) use the same bound.
+  static constexpr double CORNER_COS = 0.70710678118654752;  // cos 45°
   Mesh mesh;
   // Cracks (docs/method.md §5.7): face = +1 / −1 for the upper / lower copy of a split particle
   // (upper: on the side of the crack normal n = the crack direction turned +90°), 0 otherwise;

@@ -137,7 +137,7 @@ void check_edges_held(const Scene& scene, const InitialState& s) {
         const auto pa = std::size_t(s.edge_prev[q]), pb = std::size_t(s.edge_next[q]);
         const double fx = s.x[pb] - s.x[pa], fy = s.y[pb] - s.y[pa], fl = std::hypot(fx, fy);
         const double ox = fy / fl, oy = -fx / fl;
-        if (ox * nx + oy * ny > std::sqrt(0.5)) continue;
+        if (ox * nx + oy * ny > InitialState::CORNER_COS) continue;
         const double tol = 1e-9;
         sxx = sxx || oy * oy < tol;
         syy = syy || ox * ox < tol;

@@ -171,7 +171,7 @@ CurvedEdges<Scalar, Mem> make_curved_edges(const InitialState& init, std::size_t
       double ax, ay, bx, by;
       edge_normal(init.x[p], init.y[p], init.x[i], init.y[i], ax, ay);
       edge_normal(init.x[i], init.y[i], init.x[q], init.y[q], bx, by);
-      hc(e) = ax * bx + ay * by < std::sqrt(0.5) ? 1 : 0;
+      hc(e) = ax * bx + ay * by < InitialState::CORNER_COS ? 1 : 0;
     }
   }
   Kokkos::deep_copy(c.corner, hc);
