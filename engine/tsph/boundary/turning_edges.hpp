@@ -8,7 +8,6 @@
 // calls half() and full() for a particle of such an edge.
 #include <Kokkos_Core.hpp>
 
-#include <cmath>
 #include <vector>
 
 #include "tsph/initial_state.hpp"
