@@ -13,6 +13,10 @@ if(TARGET tsph_reference)
   target_compile_definitions(bench_step PRIVATE TSPH_BENCH_REFERENCE=1)
 endif()
 
+# Scene formulas against the built-in forms (host code).
+add_executable(bench_formula bench_formula.cpp)
+target_link_libraries(bench_formula PRIVATE tsph_bench_main)
+
 add_executable(bench_ceilings bench_ceilings.cpp)
 target_link_libraries(bench_ceilings PRIVATE tsph_bench_main)
 # The FMA ceiling must fuse its multiply-adds: undo the engine's -ffp-contract=off (CMakeLists.txt).
@@ -28,8 +32,10 @@ if(TSPH_BUILD_TESTS)
            COMMAND bench_step --benchmark_filter=N:1000/ --benchmark_min_time=0.01)
   add_test(NAME bench.ceilings.smoke
            COMMAND bench_ceilings --benchmark_filter=BM_Triad/16384|BM_Fma --benchmark_min_time=0.01)
+  add_test(NAME bench.formula.smoke COMMAND bench_formula --benchmark_min_time=0.01)
   # A filter that matches nothing exits 0 after "Failed to match any benchmarks": make it fail.
-  set_tests_properties(bench.neighbours.smoke bench.step.smoke bench.ceilings.smoke PROPERTIES
+  set_tests_properties(bench.neighbours.smoke bench.step.smoke bench.ceilings.smoke
+                       bench.formula.smoke PROPERTIES
                        FAIL_REGULAR_EXPRESSION "Failed to match any benchmarks;ERROR OCCURRED")
   # BEGIN acc
   # The accuracy-cost study's smoke subset (bench/studies/accuracy_cost.py --quick, < 1 min): every

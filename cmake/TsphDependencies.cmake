@@ -42,6 +42,7 @@ find_package(CLI11 2 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)  # the checkpoints' CRC-32
+find_package(muparser 2.3 REQUIRED CONFIG)  # scene formulas
 if(TSPH_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()

@@ -14,7 +14,7 @@ CACHE=${TSPH_CACHE:-$HOME/.cache/tsph}
 PREFIX=$CACHE/kokkos-$KOKKOS_VERSION-serial-openmp
 PKGS=(build-essential cmake ninja-build pkg-config libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev
       libgtest-dev libgmock-dev libbenchmark-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
-      zlib1g-dev python3-matplotlib python3-numpy python3-vtk9 dpkg-dev
+      zlib1g-dev libmuparser-dev python3-matplotlib python3-numpy python3-vtk9 dpkg-dev
       clang libclang-rt-dev)  # clang + libFuzzer runtime: tests/fuzz (the fuzz.scene ctest)
 
 log() { printf 'tsph setup: %s\n' "$*" >&2; }

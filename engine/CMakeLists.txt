@@ -4,6 +4,7 @@ configure_file(tsph/backend.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/tsph/ba
 # host compiler, no Kokkos, so a device compiler never has to digest these libraries' headers.
 add_library(tsph_host STATIC
   src/scene.cpp
+  src/formula.cpp
   src/scene/functions.cpp
   src/scene/body.cpp
   src/scene/boundaries.cpp
@@ -27,7 +28,7 @@ target_include_directories(tsph_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                      PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(tsph_host PUBLIC tsph::options
                                 PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
-                                        CGAL::CGAL ZLIB::ZLIB)
+                                        CGAL::CGAL ZLIB::ZLIB muparser::muparser)
 
 # The engine: particle sets, neighbour search, time loop (Kokkos).
 # One translation unit per dimension and set of effect flags (tsph/effects.hpp; 1D has no

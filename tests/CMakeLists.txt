@@ -173,7 +173,8 @@ endif()
 if(TSPH_FUZZ_CXX AND TSPH_FUZZ_WORKS)
   file(GLOB _scene_parser ${PROJECT_SOURCE_DIR}/engine/src/scene/*.cpp)
   set(_fuzz_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_scene.cpp
-                    ${PROJECT_SOURCE_DIR}/engine/src/scene.cpp ${_scene_parser})
+                    ${PROJECT_SOURCE_DIR}/engine/src/scene.cpp
+                    ${PROJECT_SOURCE_DIR}/engine/src/formula.cpp ${_scene_parser})
   set(_toml tomlplusplus::tomlplusplus)
   get_target_property(_toml_type ${_toml} TYPE)
   if(_toml_type STREQUAL "INTERFACE_LIBRARY")
@@ -198,8 +199,9 @@ if(TSPH_FUZZ_CXX AND TSPH_FUZZ_WORKS)
             "$<TARGET_PROPERTY:${_toml},INTERFACE_COMPILE_OPTIONS>"
             ${_fuzz_includes}
             -I${PROJECT_SOURCE_DIR}/engine -I${PROJECT_SOURCE_DIR}/engine/src ${_fuzz_sources}
-            ${_toml_link} -o ${CMAKE_CURRENT_BINARY_DIR}/fuzz/fuzz_scene
+            ${_toml_link} $<TARGET_FILE:muparser::muparser> -o ${CMAKE_CURRENT_BINARY_DIR}/fuzz/fuzz_scene
     DEPENDS ${_fuzz_sources} ${PROJECT_SOURCE_DIR}/engine/tsph/scene.hpp
+            ${PROJECT_SOURCE_DIR}/engine/tsph/formula.hpp
             ${PROJECT_SOURCE_DIR}/engine/tsph/effects.hpp
             ${PROJECT_SOURCE_DIR}/engine/src/scene/reader.hpp
             ${PROJECT_SOURCE_DIR}/engine/src/scene/sections.hpp
@@ -281,3 +283,8 @@ add_test(NAME docs.scene_keys
                  ${PROJECT_SOURCE_DIR}/docs/scenes.md)
 set_tests_properties(docs.scene_keys PROPERTIES LABELS docs TIMEOUT 120
                                                 ENVIRONMENT "OMP_PROC_BIND=false")
+
+# ---- formulas ----
+# Scene formulas (tsph/formula.hpp): the product-of-sines standing wave against the sum of its
+# two single-sine scenes, boundary formulas against the built-in forms they spell.
+tsph_single_run_test(formula)

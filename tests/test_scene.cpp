@@ -439,6 +439,14 @@ TEST(Scene, TimeFunctions) {
   EXPECT_EQ(full_sine.phase, 0.5);
   EXPECT_EQ(full_sine.offset, -1);
   EXPECT_DOUBLE_EQ(full_sine(0.0), -1 + 2 * std::sin(0.5));
+
+  const TimeFunction formula = time_function("{ formula = \"2*sin(100*pi*t + 0.5) - 1\" }");
+  EXPECT_EQ(formula.kind, TimeFunction::Kind::Formula);
+  EXPECT_EQ(formula.formula.text(), "2*sin(100*pi*t + 0.5) - 1");
+  EXPECT_DOUBLE_EQ(formula(0.0), full_sine(0.0));
+  EXPECT_DOUBLE_EQ(formula(1.234e-3), full_sine(1.234e-3));
+  EXPECT_TRUE(formula == time_function("{ formula = \"2*sin(100*pi*t + 0.5) - 1\" }"));
+  EXPECT_FALSE(formula == full_sine);
 }
 
 TEST(Scene, SpaceFunctions) {
@@ -477,6 +485,16 @@ TEST(Scene, SpaceFunctions) {
   const SpaceFunction k = parse_scene(quad, NAME).initial[int(Component::StressXX)];
   EXPECT_EQ(k.kind, SpaceFunction::Kind::Quadratic);
   EXPECT_DOUBLE_EQ(k(2.0, -1.0), 1 + 2 * 2 + 3 * -1 + 4 * 4 + 5 * -2 + 6 * 1);
+
+  // formula: x (1D), x and y (2D), with pi and e.
+  const auto f1 = initial(MINIMAL_1D, "velocity_x = { formula = \"0.1*sin(3*x)\" }");
+  EXPECT_EQ(f1[0].kind, SpaceFunction::Kind::Formula);
+  EXPECT_DOUBLE_EQ(f1[0](0.5, 0), f(0.5, 0));
+  const std::string wave = replaced(PLATE_2D, "[initial]\n",
+                                    "[initial]\nvelocity_x = { formula = "
+                                    "\"sin(pi*x)*cos(2*pi*y) + e*x*y\" }\n");
+  const SpaceFunction w = parse_scene(wave, NAME).initial[int(Component::VelocityX)];
+  EXPECT_DOUBLE_EQ(w(0.25, 0.1), std::sin(M_PI * 0.25) * std::cos(2 * M_PI * 0.1) + M_E * 0.025);
 }
 
 TEST(Scene, VibratingBarReference) {
@@ -603,6 +621,33 @@ TEST(SceneErrors, WrongTypes) {
                "velocity_x = { }", "got none of step, table, sine");
   expect_error(replaced(BAR_1D, "{ x_m = -0.5,", "{ x_m = -0.5, box_m = [0, 1],"),
                "boundary[0].where", "box_m = [0, 1]", "got more than one: x_m, box_m");
+}
+
+TEST(SceneErrors, Formulas) {
+  const auto with = [](const std::string& value) {
+    return replaced(BAR_1D, "velocity_x = 0", "velocity_x = " + value);
+  };
+  expect_error(with("{ formula = \"3*(t+1\" }"), "boundary[1].velocity_x.formula", "formula",
+               "does not parse: Missing parenthesis");
+  expect_error(with("{ formula = \"3*x\" }"), "boundary[1].velocity_x.formula", "formula",
+               "Unexpected token \"x\" (after \"3*\"); a boundary value's formula is a "
+               "function of t (s) alone");
+  expect_error(with("{ formula = 3 }"), "boundary[1].velocity_x.formula", "formula",
+               "must be a string");
+  expect_error(with("{ formula = \"t\", offset = 1 }"), "boundary[1].velocity_x.offset", "formula",
+               "unknown key; 'boundary[1].velocity_x' takes formula");
+  expect_error(with("{ formula = \"" + std::string(5000, '1') + "\" }"),
+               "boundary[1].velocity_x.formula", "formula",
+               "is 5000 characters long; a formula has at most 4096");
+  // A message quotes at most 80 bytes of the formula, with control bytes escaped.
+  try {
+    parse_scene(with("{ formula = \"\\u001b[31m" + std::string(200, 'q') + "\" }"), NAME);
+    ADD_FAILURE() << "no SceneError";
+  } catch (const SceneError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.find('\x1b'), std::string::npos) << m;
+    EXPECT_LT(m.size(), 600u) << m;
+  }
 }
 
 TEST(SceneErrors, MissingRequiredValues) {

@@ -17,6 +17,6 @@ grep -qx '/.gpu/' "$root/.git/info/exclude" 2>/dev/null || echo '/.gpu/' >>"$roo
 (cd "$dst/debs" && apt-get download -q \
   libeigen3-dev libcgal-dev libboost1.74-dev libgmp-dev libgmp10 libgmpxx4ldbl libmpfr-dev \
   libmpfr6 libgtest-dev libbenchmark-dev libbenchmark1debian libtomlplusplus-dev \
-  libtomlplusplus3 libcli11-dev nlohmann-json3-dev)
+  libtomlplusplus3 libcli11-dev nlohmann-json3-dev libmuparser-dev libmuparser2v5)
 cp -a "$cache/src/kokkos-3.4.1" "$dst/kokkos-src"
 du -sh "$dst"

@@ -2,9 +2,10 @@
 """Runs the Google Benchmark executables and writes the tables of docs/results/benchmarks.md (medians
 of repetitions).
 
-    ./tsph study bench-tables [--out DIR] [--reps N] [--quick] [--only scale|knobs]
+    ./tsph study bench-tables [--out DIR] [--reps N] [--quick] [--only scale|knobs|formula]
 
-DIR (default docs/results/bench/) receives neighbours.md, step.md, ceilings.md, knobs.md, scale.md and
+DIR (default docs/results/bench/) receives neighbours.md, step.md, ceilings.md, knobs.md, scale.md,
+formula.md and
 the raw JSON of every run (*.json). The machine is shared and noisy: every figure is the median of
 --reps repetitions (default 3), and the tables show ratios beside the absolute rates. --quick:
 N ≤ 10^4, 1 repetition (a smoke run, seconds).
@@ -68,9 +69,9 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "results", "bench"))
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--only", choices=["scale", "knobs"],
+    ap.add_argument("--only", choices=["scale", "knobs", "formula"],
                     help="scale: only scale.md, beside the step tables already in --out; "
-                         "knobs: only knobs.md")
+                         "knobs: only knobs.md; formula: only formula.md")
     a = ap.parse_args()
     build = os.environ.get("TSPH_BUILD", os.path.join(ROOT, "build", "openmp"))
     os.makedirs(a.out, exist_ok=True)
@@ -85,6 +86,10 @@ def main():
     if a.only == "knobs":
         knobs_table(a, bench, reps, sizes)
         print(open(os.path.join(a.out, "knobs.md")).read())
+        return
+    if a.only == "formula":
+        formula_table(a, bench, reps)
+        print(open(os.path.join(a.out, "formula.md")).read())
         return
 
     # --- neighbours ---------------------------------------------------------------------------
@@ -179,6 +184,46 @@ def main():
     scale_table(a, bench, reps, st)
     for name in ("neighbours.md", "ceilings.md", "step.md", "knobs.md", "scale.md"):
         print(open(os.path.join(a.out, name)).read())
+
+
+FORMULAS = [  # (benchmark, what it evaluates, the built-in form it is compared with)
+    ("BM_TimeBuiltinSine", "boundary value, built-in `{ sine = 2, frequency_hz = 50, phase_rad = 0.5, offset = -1 }`", None),
+    ("BM_TimeFormulaSine", "boundary value, `\"-1 + 2*sin(2*pi*50*t + 0.5)\"`", "BM_TimeBuiltinSine"),
+    ("BM_TimeFormulaStep", "boundary value, `\"-1e5 * (t < 2e-4)\"`", "BM_TimeBuiltinSine"),
+    ("BM_SpaceBuiltinSine", "initial field, built-in `{ sine = 1e-3, wavenumber_rad_m = [2π, 3π] }`", None),
+    ("BM_SpaceFormulaSine", "initial field, `\"1e-3*sin(2*pi*x + 3*pi*y)\"`", "BM_SpaceBuiltinSine"),
+    ("BM_SpaceFormulaProduct", "initial field, `\"1e-3*sin(2*pi*x)*cos(3*pi*y)\"`", "BM_SpaceBuiltinSine"),
+]
+
+
+def formula_table(a, bench, reps):
+    """formula.md: ns per evaluation of a scene formula against the built-in form, and against a
+    step (step_t1.json in --out, when there)."""
+    fm, f_cmd = run(os.path.join(bench, "bench_formula"), ".", 1, reps,
+                    os.path.join(a.out, "formula.json"))
+    rows = ["| evaluates | ns per evaluation | × built-in |", "|---|---:|---:|"]
+    for name, what, ref in FORMULAS:
+        b = fm.get(name)
+        if not b:
+            continue
+        ns = ms(b) * 1e6
+        ratio = ns / (ms(fm[ref]) * 1e6) if ref and fm.get(ref) else None
+        rows.append(f"| {what} | {g(ns)} | {g(ratio) if ratio else '–'} |")
+    step_note = ""
+    step_json = os.path.join(a.out, "step_t1.json")
+    if os.path.exists(step_json):
+        st = find(load(step_json), "Step2D/double/fixed/full_step/N:1000/")
+        sf = fm.get("BM_TimeFormulaSine")
+        if st and sf:
+            per_step = 2 * 4 * ms(sf) * 1e6  # two evaluations per step for each of four groups
+            step_note = (f"\nA step of the 1,000-particle plate of `bench_step` (four groups, fixed "
+                         f"particles, 1 thread) takes {g(ms(st) * 1e3)} µs (step_t1.json); a formula in "
+                         f"each of its four groups adds 2 × 4 evaluations, {g(per_step)} ns, "
+                         f"{g(per_step / (ms(st) * 1e6) * 100, 2)} % of it.\n")
+    with open(os.path.join(a.out, "formula.md"), "w") as f:
+        f.write(f"Medians of {reps} repetitions, 1 thread (`{f_cmd} …`). An initial field is "
+                "evaluated once per particle before the first step; a boundary value twice per "
+                "step and group (the half and the full step).\n\n" + "\n".join(rows) + "\n" + step_note)
 
 
 def knobs_table(a, bench, reps, sizes):

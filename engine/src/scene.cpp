@@ -42,13 +42,15 @@ double TimeFunction::operator()(double t) const {
     }
     case Kind::Sine:
       return offset + value * std::sin(2 * M_PI * frequency * t + phase);
+    case Kind::Formula:
+      return formula(0, 0, t);
   }
   return 0;
 }
 
 bool TimeFunction::operator==(const TimeFunction& o) const {
   return kind == o.kind && value == o.value && from == o.from && to == o.to && table == o.table &&
-         frequency == o.frequency && phase == o.phase && offset == o.offset;
+         frequency == o.frequency && phase == o.phase && offset == o.offset && formula == o.formula;
 }
 
 double SpaceFunction::operator()(double x, double y) const {
@@ -62,6 +64,8 @@ double SpaceFunction::operator()(double x, double y) const {
     case Kind::Quadratic:
       return value + vector[0] * x + vector[1] * y + second[0] * x * x + second[1] * x * y +
              second[2] * y * y;
+    case Kind::Formula:
+      return formula(x, y, 0);
   }
   return 0;
 }

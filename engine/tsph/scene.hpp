@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "tsph/effects.hpp"
+#include "tsph/formula.hpp"
 
 namespace tsph {
 
@@ -74,12 +75,13 @@ struct TimeOptions {
 
 /// Time function of a prescribed value (docs/method.md §5).
 struct TimeFunction {
-  enum class Kind { Constant, Step, Table, Sine };
+  enum class Kind { Constant, Step, Table, Sine, Formula };
   Kind kind = Kind::Constant;
   double value = 0;  // Constant: value; Step: value on [from, to); Sine: amplitude
   double from = 0, to = std::numeric_limits<double>::infinity();
   std::vector<std::pair<double, double>> table;  // (t, value), t increasing
   double frequency = 0, phase = 0, offset = 0;
+  Formula formula;  // Formula: of t
   double operator()(double t) const;
   bool operator==(const TimeFunction& o) const;
 };
@@ -102,12 +104,13 @@ struct TurningFrame {
 
 /// Spatial function of an initial field.
 struct SpaceFunction {
-  enum class Kind { Constant, Sine, Linear, Quadratic };
+  enum class Kind { Constant, Sine, Linear, Quadratic, Formula };
   Kind kind = Kind::Constant;
   double value = 0;                       // Constant: value; Sine: amplitude; Linear, Quadratic: c0
   std::array<double, 2> vector{0, 0};     // Sine: wavenumber; Linear, Quadratic: (cx, cy)
   std::array<double, 3> second{0, 0, 0};  // Quadratic: (cxx, cxy, cyy)
   double phase = 0;                       // Sine
+  Formula formula;                        // Formula: of x (1D) or x, y (2D)
   double operator()(double x, double y) const;
 };
 

@@ -182,6 +182,12 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
     sum.message =
         f.what() + failure_advice(scene, Effects::moving_particles && solver.step_count() > 0 &&
                                              dynamic_cast<const GeometryFailure*>(&f));
+  } catch (const SceneError& e) {
+    // A boundary formula that is not finite at some step's time (tsph/formula.hpp): the run
+    // ends there, its outputs so far written, and names the formula's file, line and key.
+    progress.finish();
+    sum.status = "failed";
+    sum.message = "at step " + std::to_string(solver.step_count() + 1) + ": " + e.what();
   }
   add_run_figures(sum, run, solver);
   for (const auto& line : solver.log()) std::cerr << "tsph: " << line << "\n";

@@ -3,6 +3,35 @@
 
 namespace tsph::scene_file {
 
+namespace {
+
+// A formula is a line or two; muparser's stacks grow with the text, so a megabyte of nested
+// parentheses is refused before it is compiled.
+constexpr std::size_t MAX_FORMULA_BYTES = 4096;
+
+/// The formula at r's key "formula", compiled with `variables`; a syntax error names the file,
+/// the line, the key, the position and the offending token.
+Formula read_formula(const TableReader& r, const std::vector<std::string>& variables,
+                     const std::string& knows) {
+  const toml::node& n = r.required("formula");
+  const std::string text = to_string(r.context(), n, r.key("formula"));
+  if (text.size() > MAX_FORMULA_BYTES)
+    r.fail("formula", "is " + std::to_string(text.size()) +
+                          " characters long; a formula has at most " +
+                          std::to_string(MAX_FORMULA_BYTES));
+  const auto [file, line] = r.context().where(&n);
+  try {
+    return Formula(text, variables, FormulaSource{file, line, r.key("formula"), printable(text)});
+  } catch (const FormulaError& e) {
+    std::string what = "the formula " + quoted(text) + " does not parse: " + printable(e.what());
+    if (e.position > 0 && std::size_t(e.position) <= text.size())
+      what += " (after " + quoted(text.substr(0, std::size_t(e.position))) + ")";
+    r.fail("formula", what + "; " + knows);
+  }
+}
+
+}  // namespace
+
 TimeFunction parse_time_function(const Context& c, const toml::node& n, const std::string& key) {
   TimeFunction f;
   if (n.is_number()) {
@@ -12,11 +41,17 @@ TimeFunction parse_time_function(const Context& c, const toml::node& n, const st
   const toml::table* t = n.as_table();
   if (!t) c.fail(&n, key, std::string("must be ") + TIME_FORMS + ", got a " + type_name(n));
   // First every key of every form (catches typos), then only the chosen form's keys.
-  const TableReader any(
-      c, *t, key,
-      {"step", "from_s", "to_s", "table", "sine", "frequency_hz", "phase_rad", "offset"});
-  const std::string form = any.only_one_of({"step", "table", "sine"}, TIME_FORMS, n);
-  if (form == "step") {
+  const TableReader any(c, *t, key,
+                        {"step", "from_s", "to_s", "table", "sine", "frequency_hz", "phase_rad",
+                         "offset", "formula"});
+  const std::string form = any.only_one_of({"step", "table", "sine", "formula"}, TIME_FORMS, n);
+  if (form == "formula") {
+    const TableReader r(c, *t, key, {"formula"});
+    f.kind = TimeFunction::Kind::Formula;
+    f.formula = read_formula(r, {"t"},
+                             "a boundary value's formula is a function of t (s) alone, with the "
+                             "constants pi and e");
+  } else if (form == "step") {
     const TableReader r(c, *t, key, {"step", "from_s", "to_s"});
     f.kind = TimeFunction::Kind::Step;
     f.value = r.number("step");
@@ -53,9 +88,10 @@ SpaceFunction parse_space_function(const Context& c, const toml::node& n, const 
                                    int dim) {
   const std::string FORMS =
       dim == 1 ? "a number, { sine = A, wavenumber_rad_m = [kx], phase_rad = 0 }, "
-                 "{ linear = [c0, cx] } or { quadratic = [c0, cx, cxx] }"
+                 "{ linear = [c0, cx] }, { quadratic = [c0, cx, cxx] } or { formula = \"f(x)\" }"
                : "a number, { sine = A, wavenumber_rad_m = [kx, ky], phase_rad = 0 }, "
-                 "{ linear = [c0, cx, cy] } or { quadratic = [c0, cx, cy, cxx, cxy, cyy] }";
+                 "{ linear = [c0, cx, cy] }, { quadratic = [c0, cx, cy, cxx, cxy, cyy] } or "
+                 "{ formula = \"f(x, y)\" }";
   SpaceFunction f;
   if (n.is_number()) {
     f.value = to_number(c, n, key);
@@ -63,10 +99,19 @@ SpaceFunction parse_space_function(const Context& c, const toml::node& n, const 
   }
   const toml::table* t = n.as_table();
   if (!t) c.fail(&n, key, "must be " + FORMS + ", got a " + type_name(n));
-  const TableReader any(c, *t, key,
-                        {"sine", "wavenumber_rad_m", "phase_rad", "linear", "quadratic"});
-  const std::string form = any.only_one_of({"sine", "linear", "quadratic"}, FORMS, n);
-  if (form == "sine") {
+  const TableReader any(
+      c, *t, key, {"sine", "wavenumber_rad_m", "phase_rad", "linear", "quadratic", "formula"});
+  const std::string form = any.only_one_of({"sine", "linear", "quadratic", "formula"}, FORMS, n);
+  if (form == "formula") {
+    const TableReader r(c, *t, key, {"formula"});
+    f.kind = SpaceFunction::Kind::Formula;
+    f.formula = dim == 1 ? read_formula(r, {"x"},
+                                        "an initial field's formula in a \"line\" scene is a "
+                                        "function of x (m) alone, with the constants pi and e")
+                         : read_formula(r, {"x", "y"},
+                                        "an initial field's formula is a function of x and y (m), "
+                                        "with the constants pi and e");
+  } else if (form == "sine") {
     const TableReader r(c, *t, key, {"sine", "wavenumber_rad_m", "phase_rad"});
     f.kind = SpaceFunction::Kind::Sine;
     f.value = r.number("sine");

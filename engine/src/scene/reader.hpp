@@ -122,16 +122,17 @@ class Context {
 
   [[noreturn]] void fail(const toml::node* at, const std::string& key,
                          const std::string& what) const {
-    std::string file = name_;
-    int line = 0;
-    if (at) {
-      const toml::source_region& src = at->source();
-      if (src.path && *src.path == OVERRIDE_SOURCE)
-        file = OVERRIDE_SOURCE;  // the line of "v = <value>" would mean nothing to the user
-      else
-        line = static_cast<int>(src.begin.line);
-    }
+    const auto [file, line] = where(at);
     throw SceneError(file, line, key, what);
+  }
+
+  /// The file (or "--set") and the line (0 when none) of a node, as errors name them.
+  std::pair<std::string, int> where(const toml::node* at) const {
+    if (!at) return {name_, 0};
+    const toml::source_region& src = at->source();
+    // The line of "v = <value>" in an override would mean nothing to the user.
+    if (src.path && *src.path == OVERRIDE_SOURCE) return {OVERRIDE_SOURCE, 0};
+    return {name_, static_cast<int>(src.begin.line)};
   }
 
  private:
@@ -305,8 +306,8 @@ inline void check_component_allowed(const TableReader& r, Component comp, int di
 }
 
 const char* const TIME_FORMS =
-    "a number, { step = v, from_s = 0, to_s = 1e300 }, { table = [[t0, v0], [t1, v1], ...] } or "
-    "{ sine = A, frequency_hz = f, phase_rad = 0, offset = 0 }";
+    "a number, { step = v, from_s = 0, to_s = 1e300 }, { table = [[t0, v0], [t1, v1], ...] }, "
+    "{ sine = A, frequency_hz = f, phase_rad = 0, offset = 0 } or { formula = \"f(t)\" }";
 
 /// A function of time (a number, or one of the forms of TIME_FORMS), and of space (initial
 /// fields): engine/src/scene/functions.cpp.
