@@ -20,6 +20,11 @@ target_link_libraries(unit_scene PRIVATE tsph::host GTest::gtest_main)
 target_compile_definitions(unit_scene PRIVATE TSPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME unit_scene COMMAND unit_scene)
 
+# Polygon bodies with holes (host only): volumes, cells inside the body, refusals.
+add_executable(unit_polygon test_polygon.cpp)
+target_link_libraries(unit_polygon PRIVATE tsph::host GTest::gtest_main)
+add_test(NAME unit_polygon COMMAND unit_polygon)
+
 # ---- output ----
 add_executable(unit_output test_output.cpp)
 target_link_libraries(unit_output PRIVATE tsph::host nlohmann_json::nlohmann_json GTest::gtest_main)
@@ -75,8 +80,16 @@ add_test(NAME cli.quiet_log
 # VTK's own reader on a real run: the shock-bar output written by unit_cases (101 particles).
 add_test(NAME output.vtk_readback_run
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/vtk_readback.py
-                 ${CMAKE_CURRENT_BINARY_DIR}/cases_out/shock_bar --expect-points 101)
-set_tests_properties(output.vtk_readback_run PROPERTIES FIXTURES_REQUIRED cases_output)
+                 ${CMAKE_CURRENT_BINARY_DIR}/cases_out/shock_bar --expect-points 101
+                 --expect-virtual-points 100)
+# And on 2D runs: the plane wave (four boundary groups) and a split crack (crack faces):
+# every derived array (stress tensor, von Mises, pressure, ids, group and crack-face flags) against
+# the stress components and the combinations.
+add_test(NAME output.vtk_readback_run_2d
+         COMMAND sh -c "/usr/bin/python3 \"$1\" \"$2/plane_wave_driven_inside\" && /usr/bin/python3 \"$1\" \"$2/crack_along_x\""
+                 sh ${CMAKE_CURRENT_SOURCE_DIR}/vtk_readback.py ${CMAKE_CURRENT_BINARY_DIR}/cases_out)
+set_tests_properties(output.vtk_readback_run output.vtk_readback_run_2d PROPERTIES
+                     FIXTURES_REQUIRED cases_output)
 
 # The run folder's contract (docs/run_folder.md): reuse and locks, FIFOs and stdin, signals,
 # what a resume accepts, damaged checkpoints, energy.csv's bits on 1 and 2 threads.
@@ -283,6 +296,11 @@ add_test(NAME docs.scene_keys
                  ${PROJECT_SOURCE_DIR}/docs/scenes.md)
 set_tests_properties(docs.scene_keys PROPERTIES LABELS docs TIMEOUT 120
                                                 ENVIRONMENT "OMP_PROC_BIND=false")
+
+# ---- output fields ----
+# Particle ids across memory orders, energy.csv's momenta on a free spinning disk, the default
+# snapshot cadence (tests/test_output_fields.cpp).
+tsph_single_run_test(output_fields)
 
 # ---- formulas ----
 # Scene formulas (tsph/formula.hpp): the product-of-sines standing wave against the sum of its

@@ -71,11 +71,13 @@ double error(const nlohmann::json& summary, const std::string& key) {
   return summary.at("errors").value(key, -1.0);
 }
 
-/// energy.csv of a run: columns t, kinetic, strain, total, boundary_work.
-tsph::testing::Table energy_rows(const std::string& dir) {
+/// energy.csv of a run: columns t, kinetic, strain, total, boundary_work, the momenta.
+tsph::testing::Table energy_rows(const std::string& dir, int dim = 1) {
   const auto t =
       tsph::testing::read_csv(fs::path(TSPH_BINARY_DIR) / "cases_out" / dir / "energy.csv");
-  EXPECT_EQ(t.names, (std::vector<std::string>{"t", "kinetic", "strain", "total", "boundary_work"}));
+  std::vector<std::string> names{"t", "kinetic", "strain", "total", "boundary_work", "momentum_x"};
+  if (dim == 2) names.insert(names.end(), {"momentum_y", "angular_momentum"});
+  EXPECT_EQ(t.names, names);
   EXPECT_GT(t.rows, 1u);
   return t;
 }
@@ -121,6 +123,19 @@ TEST(Cases, ShockBarCompactIsExact) {
   EXPECT_NEAR(e["boundary_work"].back() / 1e5, 1.0, 0.03);
   EXPECT_NEAR(e["total"].back() / 1e5, 1.0, 0.015);
   EXPECT_LT(energy_imbalance(e), 0.01);
+  // energy.csv's momentum: the pulse's impulse ρ c v0 T = 1e4 kg/(m s) per m² is the bar's
+  // momentum once the pulse is in and until it reaches the fixed end (T = 2.5 ms < t < L/c = 5 ms).
+  const auto &t = e["t"], &p = e["momentum_x"];
+  double worst = 0;
+  int rows = 0;
+  for (std::size_t k = 0; k < t.size(); ++k)
+    if (t[k] > 3e-3 && t[k] < 4.5e-3) {
+      worst = std::max(worst, std::abs(p[k] / 1e4 - 1));
+      ++rows;
+    }
+  std::cout << "[ measured ] shock bar: |p / (rho c v0 T) - 1| <= " << worst << " on 3-4.5 ms\n";
+  EXPECT_GT(rows, 10);
+  EXPECT_LT(worst, 1e-3);
 }
 
 TEST(Cases, ShockBarAboveCourantOneIsRefused) {
@@ -187,7 +202,7 @@ TEST(Cases, CrackHalfModelBothExtractions) {
   EXPECT_LT(s.at("extra").at("K_J_before_0.95tc_max_abs").get<double>(), 0.05);
   // Energy balance against the work of the load on the crack face: measured largest
   // |E − E(0) − W| / E 0.25 % (E(3.3 t_c) = 5.61e7 J/m, W = 5.61e7).
-  const auto e = energy_rows("crack_half");
+  const auto e = energy_rows("crack_half", 2);
   std::cout << "[ measured ] crack half model: W " << e["boundary_work"].back() << ", E " << e["total"].back()
             << ", max |E - E0 - W| / E " << energy_imbalance(e) << "\n";
   EXPECT_GT(e["boundary_work"].back(), 0.9 * e["total"].back());
@@ -329,7 +344,7 @@ velocity_y = 0.1
   bool warned = false;
   for (const auto& w : s.at("warnings")) warned = warned || w.get<std::string>().find("inside the body") != std::string::npos;
   EXPECT_TRUE(warned) << s.at("warnings");
-  const auto e = energy_rows("plane_wave_driven_inside");
+  const auto e = energy_rows("plane_wave_driven_inside", 2);
   for (std::size_t k = 0; k < e.rows; ++k)
     EXPECT_NEAR(e["boundary_work"][k], 0.0, 1e-12 * e["total"].back()) << "t = " << e["t"][k];
   EXPECT_GT(e["total"].back(), 10 * e["total"].front()) << "the inside particle did no work?";

@@ -390,8 +390,9 @@ TEST(Scene, Defaults) {
   EXPECT_EQ(s.virtuals.max_aspect, 10);
   EXPECT_EQ(s.output.probe_every, 1);
   EXPECT_EQ(s.output.energy_every, 1);
-  EXPECT_EQ(s.output.snapshot_every, 0);
+  EXPECT_EQ(s.output.snapshot_every, -1);  // not given: about 100 frames (snapshots_every)
   EXPECT_TRUE(s.output.progress);
+  EXPECT_TRUE(s.output.virtual_snapshots);
   EXPECT_EQ(s.reference.kind, AnalyticReference::Kind::None);
 }
 

@@ -1,8 +1,10 @@
-// Writes a known two-frame particle output (7 points in 2D, a scalar, a vector and non-finite
-// values) into the directory given on the command line, for vtk_readback.py --sample to check
-// with VTK's own reader. The values are exact quotients, so Python can recompute them bit for bit.
+// Writes a known two-frame particle output (7 points in 2D, a scalar, a vector, a 3 × 3 tensor
+// with an absent component, an Int64 array and non-finite values) into the directory given on the
+// command line, for vtk_readback.py --sample to check with VTK's own reader. The values are exact
+// quotients, so Python can recompute them bit for bit.
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <limits>
@@ -38,6 +40,14 @@ int main(int argc, char** argv) {
           0.0, -0.0, 1e-310, std::nan(""), inf, -inf, 1.7976931348623157e308};
       s.scalars = {{"pressure", pressure}, {"special", special}};
       s.vectors = {{"velocity", velocity}};
+      std::array<std::vector<double>, 9> tensor;  // component k of point i: (9 i + k + frame) / 17
+      std::vector<std::int64_t> ids;              // 2^40 + 3 i − frame: beyond a 32-bit int
+      for (int k = 0; k < 9; ++k)
+        if (k != 5)  // yz left empty: written as 0
+          for (int i = 0; i < N; ++i) tensor[k].push_back((9.0 * i + k + frame) / 17.0);
+      for (int i = 0; i < N; ++i) ids.push_back((std::int64_t(1) << 40) + 3 * i - frame);
+      s.tensors = {{"stress", tensor}};
+      s.integers = {{"id", ids}};
       const std::string name = "sample_" + std::to_string(frame) + ".vtp";
       tsph::write_vtp(dir + "/" + name, s);
       index.add(frame * 0.5e-3, name);

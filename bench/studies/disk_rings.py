@@ -103,7 +103,8 @@ def run(out, courant, revolutions, snapshots, sets=()):
 
 def snapshot_files(out):
     """The run's snapshot files, in step order."""
-    return sorted(f for f in os.listdir(os.path.join(out, "snapshots")) if f.endswith(".vtp"))
+    return sorted(f for f in os.listdir(os.path.join(out, "snapshots"))
+                  if f.startswith("real_") and f.endswith(".vtp"))
 
 
 def radial_drift(r, r0):

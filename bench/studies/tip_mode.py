@@ -262,7 +262,7 @@ def main():
     for name, sets in RUNS.items():
         out = os.path.join(tmp, str(len(series)))
         series[name], summary = run_engine(out, sets)
-        snaps = sorted(os.listdir(os.path.join(out, "snapshots")))
+        snaps = sorted(f for f in os.listdir(os.path.join(out, "snapshots")) if f.startswith("real_"))
         maps[name] = highpass_map(os.path.join(out, "snapshots", snaps[-1]))
         rows.append((name, " ".join("--set " + s for s in sets), summary))
     base = series["untreated"]

@@ -185,6 +185,14 @@ void write_vtp(const std::string& path, const Snapshot& s) {
   for (const auto& [name, c] : s.vectors) {
     for (int d = 0; d < 3; ++d) check_optional(c[d], n, d < s.dim, name);
   }
+  for (const auto& [name, c] : s.tensors) {
+    for (int k = 0; k < 9; ++k) check_optional(c[k], n, false, name);
+  }
+  for (const auto& [name, values] : s.integers) {
+    if (values.size() != n)
+      throw std::invalid_argument("write_vtp: '" + name + "' has " + std::to_string(values.size()) +
+                                  " values for " + std::to_string(n) + " points");
+  }
 
   AppendedArrays appended;
   std::string point_data;
@@ -195,6 +203,14 @@ void write_vtp(const std::string& path, const Snapshot& s) {
     point_data +=
         "        " + appended.add(interleave({&c[0], &c[1], &c[2]}, n), "Float64", name, 3);
   }
+  for (const auto& [name, c] : s.tensors) {
+    std::vector<double> flat(9 * n);
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < 9; ++k) flat[9 * i + k] = component(c[k], i);
+    point_data += "        " + appended.add(flat, "Float64", name, 9);
+  }
+  for (const auto& [name, values] : s.integers)
+    point_data += "        " + appended.add(values, "Int64", name, 1);
   const std::string points = appended.add(interleave({&s.x, &s.y, &s.z}, n), "Float64", "", 3);
   // Point i is vertex cell i: connectivity 0..n-1, offsets 1..n.
   std::vector<std::int64_t> connectivity(n), offsets(n);

@@ -46,6 +46,9 @@ struct InitialState {
   // crack_of = the crack a face particle lies on, -1 otherwise.
   std::vector<int> face, crack_of;
   std::size_t split_particles = 0;
+  /// A real particle's index in the layout (after crack splitting, before the memory order of
+  /// particles.order): the same particle has the same id whatever the order (output "id").
+  std::vector<long> id;
   /// Δx_min of the time step (docs/method.md §7): the nominal spacing (Scene::spacing()) of a
   /// regular lattice, the shortest cell edge of a jittered, graded or disk one.
   double shortest_spacing = 0;

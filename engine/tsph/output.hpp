@@ -9,6 +9,7 @@
 #include <array>
 #include <chrono>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <utility>
@@ -25,19 +26,21 @@ void write_file_atomic(const std::string& path, const std::string& content);
 std::string format_double(double value);
 
 /// One particle snapshot. Coordinates and vector components at or beyond `dim` may be left
-/// empty (written as 0); every non-empty array has `n` entries.
+/// empty (written as 0), as may any tensor component; every non-empty array has `n` entries.
 struct Snapshot {
   int dim = 3;
   std::size_t n = 0;
   std::vector<double> x, y, z;
   std::vector<std::pair<std::string, std::vector<double>>> scalars;
   std::vector<std::pair<std::string, std::array<std::vector<double>, 3>>> vectors;
+  /// 3 × 3 tensors, row-major (xx, xy, xz, yx, yy, yz, zx, zy, zz): ParaView's 9-component form.
+  std::vector<std::pair<std::string, std::array<std::vector<double>, 9>>> tensors;
+  std::vector<std::pair<std::string, std::vector<std::int64_t>>> integers;  // Int64 arrays
 };
 
-/// VTK XML PolyData, one vertex cell per point, point data as Float64 arrays. The values are
-/// appended as base64 of the raw doubles: exact, compact, and NaN/±inf survive (VTK's ASCII
-/// parser reads "-inf" as +inf).
-/// Throws std::invalid_argument on inconsistent sizes.
+/// VTK XML PolyData, one vertex cell per point, point data as Float64 (and Int64) arrays. The
+/// values are appended as base64 of the raw doubles: exact, compact, and NaN/±inf survive (VTK's
+/// ASCII parser reads "-inf" as +inf). Throws std::invalid_argument on inconsistent sizes.
 void write_vtp(const std::string& path, const Snapshot& snapshot);
 
 /// ParaView collection (.pvd) naming the snapshots of a run with their times.

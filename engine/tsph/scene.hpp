@@ -31,7 +31,14 @@ struct Material {
   double shear_speed() const;
 };
 
-enum class ParticleShape { Line, Rectangle, Disk };
+enum class ParticleShape { Line, Rectangle, Disk, Polygon };
+
+/// A hole of a polygon body: a polygon (its corners, either orientation) or, when `polygon` is
+/// empty, the circle (cx, cy, r).
+struct PolygonHole {
+  std::vector<std::array<double, 2>> polygon;
+  std::array<double, 3> circle{0, 0, 0};
+};
 
 /// Orders of the real particles in memory (reorder_particles, initial_state.hpp):
 ///   Layout    as the layout generates them (lattice rows, x fastest);
@@ -51,6 +58,10 @@ struct ParticleLayout {
   ParticleOrder order = ParticleOrder::Morton;
   int rings = 0;  // disk: rings around the centre; origin/size/count hold its bounding square
                   // with count = 2 rings + 1, so spacing() is R/rings on both axes
+  // polygon: the outer loop's corners and the holes; origin/size/count hold a bounding box of
+  // the lattice of spacing spacing_m, so spacing() is that spacing on both axes
+  std::vector<std::array<double, 2>> outline;
+  std::vector<PolygonHole> holes;
   int dim() const { return shape == ParticleShape::Line ? 1 : 2; }
   /// Initial spacing along each axis (before grading and jitter).
   double spacing(int axis) const { return size[axis] / (count[axis] - 1); }
@@ -202,10 +213,19 @@ struct TipFacesOptions {
 struct OutputOptions {
   int probe_every = 1;
   int energy_every = 1;
-  int snapshot_every = 0;
+  int snapshot_every = -1;  // -1 (not given): about 100 frames per run (snapshots_every)
   int guard_every = 10;
   bool progress = true;
+  bool virtual_snapshots = true;  // the virtual particles' .vtp beside each real snapshot
 };
+
+/// Steps between snapshots of a run of `steps` steps: output.snapshot_every when given (0: the
+/// first and last step only), else ⌈steps / 100⌉, so that a run writes about 100 frames.
+inline long snapshots_every(const OutputOptions& o, long steps) {
+  if (o.snapshot_every >= 0) return o.snapshot_every;
+  constexpr long FRAMES = 100;
+  return steps > FRAMES ? (steps + FRAMES - 1) / FRAMES : 1;
+}
 
 struct AnalyticReference {
   enum class Kind { None, ShockBar, VibratingBar, Freund };

@@ -3,6 +3,7 @@
 // and the order in memory.
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include "steps.hpp"
 
@@ -13,7 +14,10 @@ using namespace detail;
 InitialState build_initial_state(const Scene& scene) {
   InitialState s;
   s.dim = scene.dim();
-  if (scene.particles.shape == ParticleShape::Disk)
+  const bool polygon = scene.particles.shape == ParticleShape::Polygon;
+  if (polygon)
+    polygon_layout(scene, s);  // its cells too: the loops constrain them
+  else if (scene.particles.shape == ParticleShape::Disk)
     disk_layout(scene.particles, s.x, s.y);
   else
     generate_layout(scene.particles, s.x, s.y);
@@ -21,12 +25,12 @@ InitialState build_initial_state(const Scene& scene) {
   s.crack_of.assign(s.x.size(), -1);
   if (s.dim == 1)
     s.mesh = segment_mesh(s.x);
-  else
+  else if (!polygon)
     split_cracks(scene, s);
   const std::size_t n = s.x.size();
   s.shortest_spacing = scene.spacing();
-  if (scene.particles.jitter > 0 || scene.particles.grading != 0 ||
-      scene.particles.shape == ParticleShape::Disk) {  // tensile: rings are not a lattice
+  if (scene.particles.jitter > 0 || scene.particles.grading != 0 || polygon ||
+      scene.particles.shape == ParticleShape::Disk) {  // rings and loops are not a lattice
     for (const auto& cell : s.mesh.cells)
       for (int q = 0; q <= s.dim - 1 + (s.dim == 2); ++q) {
         const int a = cell[q], b = cell[(q + 1) % (s.dim + 1)];
@@ -57,6 +61,8 @@ InitialState build_initial_state(const Scene& scene) {
   check_traction_normals(scene, s);
   check_cell_aspect(scene, s);
   check_tip_filter(scene, s);
+  s.id.resize(n);
+  std::iota(s.id.begin(), s.id.end(), 0L);
   // The order in memory (scene.hpp particles.order): the cell list's cell, R = κ Δx_min.
   if (scene.particles.order != ParticleOrder::Layout)
     reorder_particles(s, scene.particles.order, scene.support_radius(), scene.particles.seed);

@@ -103,6 +103,9 @@ std::pair<int, double> nearest_particle(const InitialState& init, std::array<dou
 double layout_particle_count(const Scene& scene) {
   const auto& p = scene.particles;
   if (p.shape == ParticleShape::Disk) return 1 + M_PI * p.rings * (p.rings + 1);
+  if (p.shape == ParticleShape::Polygon) {  // the lattice's box: an upper bound
+    return double(p.count[0]) * double(p.count[1]);
+  }
   return p.shape == ParticleShape::Line ? double(p.count[0])
                                         : double(p.count[0]) * double(p.count[1]);
 }
@@ -186,6 +189,7 @@ std::vector<int> reorder_particles(InitialState& s, ParticleOrder order, double 
   permute(s.combination);
   permute(s.face);
   permute(s.crack_of);
+  permute(s.id);
   permute(s.edge_prev);  // neighbours along the boundary ("outward" edges): indices too
   permute(s.edge_next);
   for (auto* e : {&s.edge_prev, &s.edge_next})

@@ -11,6 +11,11 @@ namespace tsph::detail {
 /// on the lower side taking the copy (docs/method.md §5.7). Sets s.mesh, s.face, s.crack_of.
 void split_cracks(const Scene& scene, InitialState& s);
 
+/// shape = "polygon" (polygon.cpp): the particles along the loops and on the lattice inside, and
+/// the cells of the constrained triangulation restricted to the body; refuses (SceneError) an
+/// outline or hole that crosses itself, a hole outside the outline or across another.
+void polygon_layout(const Scene& scene, InitialState& s);
+
 /// The scene's boundary groups and, after them, one traction-free group per crack's faces.
 std::vector<BoundaryGroup> boundary_groups(const Scene& scene);
 /// Each particle's combination of the groups that select it (the union of their

@@ -39,7 +39,7 @@ template <class Solver>
 class EnergyBudget : public Observer<Solver> {
  public:
   EnergyBudget(const RunContext& run, const Solver& s)
-      : run_(run), series_{"energy", {"t", "kinetic", "strain", "total", "boundary_work"}, {}} {
+      : run_(run), series_{"energy", columns(run.scene.dim()), {}} {
     const auto on = s.on_boundary();
     const auto& init = run.init;
     for (std::size_t i = 0; i < init.size(); ++i) {
@@ -153,7 +153,17 @@ class EnergyBudget : public Observer<Solver> {
   }
   void take(const Solver& s) {
     const auto [k, e] = s.energy();
-    series_.add({s.time(), k, e, k + e, work_.w});
+    const auto p = s.momentum();
+    if (run_.scene.dim() == 1)
+      series_.add({s.time(), k, e, k + e, work_.w, p[0]});
+    else
+      series_.add({s.time(), k, e, k + e, work_.w, p[0], p[1], p[2]});
+  }
+  /// energy.csv's columns (docs/run_folder.md): the momenta after the energies.
+  static std::vector<std::string> columns(int dim) {
+    std::vector<std::string> c{"t", "kinetic", "strain", "total", "boundary_work", "momentum_x"};
+    if (dim == 2) c.insert(c.end(), {"momentum_y", "angular_momentum"});
+    return c;
   }
   double velocity_scale_bound() const {
     const auto& scene = run_.scene;

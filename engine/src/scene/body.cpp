@@ -6,6 +6,74 @@ namespace tsph::scene_file {
 
 // ---- Sections ----------------------------------------------------------------------------------
 
+namespace {
+
+/// An array of [x, y] points at key k of r (at least `least` of them).
+std::vector<std::array<double, 2>> points(const Context& c, const toml::node& n,
+                                          const std::string& key, std::size_t least) {
+  const toml::array& a = to_array(c, n, key);
+  if (a.size() < least)
+    c.fail(&n, key,
+           "must have at least " + std::to_string(least) + " [x, y] corners, got " +
+               std::to_string(a.size()));
+  std::vector<std::array<double, 2>> out;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const auto xy = to_numbers(c, a[i], indexed(key, i), 2, " ([x, y] in m)");
+    out.push_back({xy[0], xy[1]});
+  }
+  return out;
+}
+
+/// shape = "polygon": outline_m, holes, spacing_m. The geometry (a simple outline, holes inside
+/// it and apart) is checked where the particles are placed (initial_state/polygon.cpp).
+void parse_polygon(const TableReader& r, ParticleLayout& p) {
+  const Context& c = r.context();
+  for (const char* k : {"origin_m", "size_m", "count", "grading", "centre_m", "radius_m", "rings"})
+    if (r.has(k))
+      r.fail(k, "is not used by shape = \"polygon\" (it takes outline_m, holes and spacing_m)");
+  p.outline = points(c, r.required("outline_m"), r.key("outline_m"), 3);
+  const auto hole_tables = r.tables("holes");
+  for (std::size_t h = 0; h < hole_tables.size(); ++h) {
+    const toml::table* t = hole_tables[h];
+    const std::string key = indexed(r.key("holes"), h);
+    const TableReader hr(c, *t, key, {"polygon_m", "circle_m"});
+    const std::string form =
+        hr.only_one_of({"polygon_m", "circle_m"},
+                       "a hole: { polygon_m = [[x, y], ...] } or { circle_m = [cx, cy, r] }", *t);
+    PolygonHole hole;
+    if (form == "polygon_m") {
+      hole.polygon = points(c, hr.required("polygon_m"), hr.key("polygon_m"), 3);
+    } else {
+      const auto v = hr.numbers("circle_m", 3, " ([cx, cy, r] in m)");
+      if (!(v[2] > 0)) hr.fail_element("circle_m", 2, "must be > 0 (the radius), got " + fmt(v[2]));
+      hole.circle = {v[0], v[1], v[2]};
+    }
+    p.holes.push_back(hole);
+  }
+  const double h = r.number("spacing_m");
+  double x0 = INF, y0 = INF, x1 = -INF, y1 = -INF;
+  for (const auto& q : p.outline) {
+    x0 = std::min(x0, q[0]);
+    x1 = std::max(x1, q[0]);
+    y0 = std::min(y0, q[1]);
+    y1 = std::max(y1, q[1]);
+  }
+  if (!(x1 > x0 && y1 > y0)) r.fail("outline_m", "encloses no area (its corners are on a line)");
+  const double extent = std::max(x1 - x0, y1 - y0);
+  if (!(h > 0) || !(h <= extent))
+    r.fail("spacing_m",
+           "must be in (0, " + fmt(extent) + "] (the outline's extent), got " + fmt(h));
+  // The lattice's bounding box (Scene::spacing() = spacing_m) and a bound on the count.
+  const double nx = std::ceil((x1 - x0) / h) + 1, ny = std::ceil((y1 - y0) / h) + 1;
+  if (nx * ny > MAX_PARTICLES)
+    r.fail("spacing_m", "gives more than the 5e7 particles a scene may have");
+  p.origin = {x0, y0};
+  p.count = {int(nx), int(ny)};
+  p.size = {(nx - 1) * h, (ny - 1) * h};
+}
+
+}  // namespace
+
 Material parse_material(const TableReader& root) {
   const TableReader r(root.context(), root.subtable("material"), "material",
                       {"model", "youngs_modulus_Pa", "poisson_ratio", "density_kg_m3"});
@@ -32,9 +100,10 @@ Material parse_material(const TableReader& root) {
 
 ParticleLayout parse_particles(const TableReader& root, const Material& material) {
   const Context& c = root.context();
-  const TableReader r(c, root.subtable("particles"), "particles",
-                      {"shape", "origin_m", "size_m", "count", "jitter", "seed", "grading",
-                       "centre_m", "radius_m", "rings", "order"});
+  const TableReader r(
+      c, root.subtable("particles"), "particles",
+      {"shape", "origin_m", "size_m", "count", "jitter", "seed", "grading", "centre_m", "radius_m",
+       "rings", "order", "outline_m", "holes", "spacing_m"});
   ParticleLayout p;
   const std::string shape = r.string("shape");
   if (shape == "line")
@@ -43,13 +112,20 @@ ParticleLayout parse_particles(const TableReader& root, const Material& material
     p.shape = ParticleShape::Rectangle;
   else if (shape == "disk")
     p.shape = ParticleShape::Disk;
+  else if (shape == "polygon")
+    p.shape = ParticleShape::Polygon;
   else
-    r.fail("shape", "must be \"line\", \"rectangle\" or \"disk\", got " + quoted(shape));
+    r.fail("shape",
+           "must be \"line\", \"rectangle\", \"disk\" or \"polygon\", got " + quoted(shape));
   if ((material.model == MaterialModel::Bar1D) != (p.shape == ParticleShape::Line))
     r.fail("shape",
-           "must be \"line\" for material.model = \"bar\" and \"rectangle\" or \"disk\" for "
-           "\"plane-stress\" and \"plane-strain\", got " +
+           "must be \"line\" for material.model = \"bar\" and \"rectangle\", \"disk\" or "
+           "\"polygon\" for \"plane-stress\" and \"plane-strain\", got " +
                quoted(shape));
+  for (const char* k : {"outline_m", "holes", "spacing_m"})
+    if (p.shape != ParticleShape::Polygon && r.has(k))
+      r.fail(k, "is a key of shape = \"polygon\" only");
+  if (p.shape == ParticleShape::Polygon) parse_polygon(r, p);
   // BEGIN tensile: the disk layout (concentric rings, scene.hpp)
   for (const char* k : {"centre_m", "radius_m", "rings"})
     if (p.shape != ParticleShape::Disk && r.has(k)) r.fail(k, "is a key of shape = \"disk\" only");
@@ -99,7 +175,7 @@ ParticleLayout parse_particles(const TableReader& root, const Material& material
     else  // ParticleOrder::Shuffled, the caches' worst case, is for benchmarks, not scenes
       r.fail("order", "must be \"morton\", \"cells\" or \"layout\", got " + quoted(order));
   };
-  if (p.shape == ParticleShape::Disk) {
+  if (p.shape == ParticleShape::Disk || p.shape == ParticleShape::Polygon) {
     jitter_and_seed();
     return p;
   }

@@ -40,7 +40,8 @@ OutputOptions parse_output(const TableReader& root) {
   OutputOptions o;
   if (!root.has("output")) return o;
   const TableReader r(root.context(), root.subtable("output"), "output",
-                      {"probe_every", "energy_every", "snapshot_every", "guard_every", "progress"});
+                      {"probe_every", "energy_every", "snapshot_every", "guard_every", "progress",
+                       "virtual_snapshots"});
   auto every = [&](const char* k, int fallback) {
     const std::int64_t n = r.integer(k, fallback);
     if (n < 0 || n > std::numeric_limits<int>::max())
@@ -49,9 +50,10 @@ OutputOptions parse_output(const TableReader& root) {
   };
   o.probe_every = every("probe_every", o.probe_every);
   o.energy_every = every("energy_every", o.energy_every);
-  o.snapshot_every = every("snapshot_every", o.snapshot_every);
+  if (r.has("snapshot_every")) o.snapshot_every = every("snapshot_every", 0);
   o.guard_every = every("guard_every", o.guard_every);
   o.progress = r.boolean("progress", o.progress);
+  o.virtual_snapshots = r.boolean("virtual_snapshots", o.virtual_snapshots);
   return o;
 }
 

@@ -4,6 +4,7 @@
 // guards' worst particles. Reductions only; nothing here changes the state.
 #include <Kokkos_Core.hpp>
 
+#include <array>
 #include <climits>
 #include <cmath>
 #include <string>
@@ -48,6 +49,30 @@ std::pair<double, double> energy(const State& st) {
       },
       st.sum_scratch);
   return {sum[0], sum[1]};
+}
+
+/// Linear momentum Σ m v and, in 2D, the angular momentum Σ m (x v_y − y v_x) about the origin
+/// of the coordinates, per unit thickness (2D) or section (1D): {p_x, p_y, L} (0 where the
+/// dimension has none).
+template <class State>
+std::array<double, 3> momentum(const State& st) {
+  const auto x = st.real.positions();
+  const auto v = st.real.velocities();
+  const auto m = st.real.mass();
+  const auto sum = fixed_order_sum<3>(
+      "tsph::diagnostics::momentum", st.exec, st.real.size(),
+      KOKKOS_LAMBDA(const int i, double* acc) {
+        captures(x, v);
+        const double mi = double(m(i)), vx = double(v[0](i));
+        acc[0] += mi * vx;
+        if constexpr (State::Dim == 2) {
+          const double vy = double(v[1](i));
+          acc[1] += mi * vy;
+          acc[2] += mi * (double(x[0](i)) * vy - double(x[1](i)) * vx);
+        }
+      },
+      st.sum_scratch);
+  return {sum[0], sum[1], sum[2]};
 }
 
 /// Power of the tractions on the body, ∮ (σ n)·v dA per unit thickness (2D) or section (1D):

@@ -160,6 +160,8 @@ class Solver {
 
   // ---- what a run reads --------------------------------------------------------------------
   const Set& real() const { return s_.real; }
+  /// The virtual particles (stress points): positions, velocities and stresses of the last step.
+  const Set& virtuals() const { return s_.virt; }
   Kokkos::Array<Field, Dim> displacement() const { return s_.disp; }
   double time() const { return s_.t; }
   long step_count() const { return s_.step; }
@@ -179,6 +181,8 @@ class Solver {
 
   /// Kinetic and strain energy of the real particles, per unit area (2D) or section (1D).
   std::pair<double, double> energy() const { return tsph::energy(s_); }
+  /// {p_x, p_y, L}: linear and angular momentum (about the origin) of the real particles.
+  std::array<double, 3> momentum() const { return tsph::momentum(s_); }
   /// Power of the tractions on the body, ∮ (σ n)·v dA (diagnostics/diagnostics.hpp).
   double boundary_power() const { return tsph::boundary_power(s_); }
   std::vector<char> on_boundary() const { return tsph::on_boundary(s_); }

@@ -1,0 +1,174 @@
+// Polygon bodies with holes (particles.shape = "polygon", initial_state/polygon.cpp):
+//   the particles' volumes add up to the body's area (the outline less the holes, a circle as the
+//   polygon of its rim particles) to round-off, whatever the holes;
+//   no virtual cell lies in a hole or in a notch (each cell's centroid is inside the body);
+//   every loop particle is on the boundary of the cells, every lattice particle inside;
+//   what is refused: an outline that crosses itself, a hole outside the outline or across
+//   another, a loop edge shorter than half the spacing.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "tsph/initial_state.hpp"
+#include "tsph/scene.hpp"
+#include "tsph/triangulation.hpp"
+
+namespace {
+
+std::string scene(const std::string& particles) {
+  return R"toml(
+allow_open_edges = true  # the layout alone: no boundary groups
+[material]
+model = "plane-stress"
+youngs_modulus_Pa = 70e9
+poisson_ratio = 0.33
+density_kg_m3 = 2700
+[particles]
+shape = "polygon"
+)toml" + particles +
+         R"toml(
+[kernel]
+support_ratio = 1.8
+[time]
+courant = 0.5
+end_s = 1e-4
+)toml";
+}
+
+double polygon_area(const std::vector<std::array<double, 2>>& p) {
+  double a = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const auto &u = p[i], &v = p[(i + 1) % p.size()];
+    a += u[0] * v[1] - v[0] * u[1];
+  }
+  return 0.5 * std::abs(a);
+}
+
+/// Whether (x, y) is strictly inside the polygon p (even-odd rule).
+bool inside(const std::vector<std::array<double, 2>>& p, double x, double y) {
+  bool in = false;
+  for (std::size_t i = 0, j = p.size() - 1; i < p.size(); j = i++)
+    if ((p[i][1] > y) != (p[j][1] > y) &&
+        x < (p[j][0] - p[i][0]) * (y - p[i][1]) / (p[j][1] - p[i][1]) + p[i][0])
+      in = !in;
+  return in;
+}
+
+struct Body {
+  std::vector<std::array<double, 2>> outline;
+  std::vector<std::vector<std::array<double, 2>>> holes;  // circles as their rim polygons
+};
+
+/// The body as the layout sees it: a circular hole is the polygon of its rim particles.
+Body body_of(const tsph::Scene& s) {
+  Body b{s.particles.outline, {}};
+  for (const auto& h : s.particles.holes) {
+    if (!h.polygon.empty()) {
+      b.holes.push_back(h.polygon);
+      continue;
+    }
+    const auto [cx, cy, r] = h.circle;
+    const int m = std::max(8, int(std::lround(2 * M_PI * r / s.spacing())));
+    std::vector<std::array<double, 2>> c;
+    for (int j = 0; j < m; ++j)
+      c.push_back({cx + r * std::cos(2 * M_PI * j / m), cy + r * std::sin(2 * M_PI * j / m)});
+    b.holes.push_back(c);
+  }
+  return b;
+}
+
+void check_layout(const std::string& particles, const std::string& what) {
+  SCOPED_TRACE(what);
+  const tsph::Scene s = tsph::parse_scene(scene(particles), "polygon.toml");
+  const tsph::InitialState init = tsph::build_initial_state(s);
+  const Body b = body_of(s);
+  double area = polygon_area(b.outline), volume = 0;
+  for (const auto& h : b.holes) area -= polygon_area(h);
+  for (double v : init.volume) volume += v;
+  std::printf("[ measured ] %s: %zu particles, %zu cells, volume %.15g, area %.15g\n", what.c_str(),
+              init.size(), init.mesh.cells.size(), volume, area);
+  EXPECT_NEAR(volume, area, 1e-12 * area);
+  for (const auto& c : init.mesh.cells) {
+    const double cx = (init.x[c[0]] + init.x[c[1]] + init.x[c[2]]) / 3;
+    const double cy = (init.y[c[0]] + init.y[c[1]] + init.y[c[2]]) / 3;
+    bool in = inside(b.outline, cx, cy);
+    for (const auto& h : b.holes) in = in && !inside(h, cx, cy);
+    ASSERT_TRUE(in) << "a cell with its centroid at (" << cx << ", " << cy << ") is off the body";
+  }
+  // The loop particles are on the boundary of the cells, the others not: the boundary is the
+  // loops, nothing across a hole or a notch.
+  std::vector<int> prev, next;
+  tsph::boundary_neighbours(init.mesh, init.size(), prev, next, "polygon.toml", "particles");
+  std::size_t on_loops = 0, boundary = 0;
+  for (std::size_t i = 0; i < init.size(); ++i) boundary += next[i] >= 0;
+  const auto perimeter_count = [&](const std::vector<std::array<double, 2>>& p, bool circle) {
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const auto &u = p[i], &v = p[(i + 1) % p.size()];
+      n += circle ? 1
+                  : std::size_t(std::max(
+                        1L, std::lround(std::hypot(v[0] - u[0], v[1] - u[1]) / s.spacing())));
+    }
+    return n;
+  };
+  on_loops += perimeter_count(b.outline, false);
+  for (std::size_t k = 0; k < b.holes.size(); ++k)
+    on_loops += perimeter_count(b.holes[k], s.particles.holes[k].polygon.empty());
+  EXPECT_EQ(boundary, on_loops);
+}
+
+TEST(Polygon, VolumesFillTheBodyAndNoCellCrossesAHole) {
+  check_layout(R"(outline_m = [[0, 0], [1, 0], [1, 1], [0, 1]]
+spacing_m = 0.05)",
+               "square");
+  check_layout(R"(outline_m = [[0, 0], [1, 0], [1, 1], [0, 1]]
+holes = [{ circle_m = [0.5, 0.5, 0.2] }]
+spacing_m = 0.025)",
+               "plate with a circular hole");
+  check_layout(R"(outline_m = [[0, 0], [2, 0], [2, 1], [1.05, 1], [1.0, 0.6], [0.95, 1], [0, 1]]
+holes = [{ circle_m = [0.5, 0.5, 0.15] }, { polygon_m = [[1.4, 0.3], [1.7, 0.3], [1.55, 0.6]] }]
+spacing_m = 0.02
+jitter = 0.2
+seed = 4)",
+               "V-notched plate, a round and a triangular hole, jittered");
+  check_layout(R"(outline_m = [[0, 0], [1, 0.3], [0.7, 1.2], [-0.4, 0.8]]
+spacing_m = 0.03)",
+               "rotated quadrilateral");
+}
+
+void expect_refused(const std::string& particles, const std::string& key, const std::string& what) {
+  SCOPED_TRACE(key);
+  try {
+    const tsph::Scene s = tsph::parse_scene(scene(particles), "polygon.toml");
+    (void)tsph::build_initial_state(s);
+    ADD_FAILURE() << "not refused";
+  } catch (const tsph::SceneError& e) {
+    EXPECT_EQ(e.key, key) << e.what();
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+  }
+}
+
+TEST(Polygon, WhatIsRefused) {
+  expect_refused("outline_m = [[0, 0], [1, 1], [1, 0], [0, 1]]\nspacing_m = 0.1",
+                 "particles.outline_m", "crosses itself");
+  expect_refused(
+      "outline_m = [[0, 0], [1, 0], [1, 1], [0, 1]]\nholes = [{ circle_m = [1.0, 0.5, 0.2] }]\n"
+      "spacing_m = 0.05",
+      "particles.holes[0]", "not inside the outline");
+  expect_refused(
+      "outline_m = [[0, 0], [1, 0], [1, 1], [0, 1]]\n"
+      "holes = [{ circle_m = [0.4, 0.5, 0.2] }, { circle_m = [0.6, 0.5, 0.2] }]\n"
+      "spacing_m = 0.05",
+      "particles.holes[1]", "touches or crosses hole 0");
+  expect_refused(
+      "outline_m = [[0, 0], [1, 0], [1, 1], [0, 1]]\n"
+      "holes = [{ circle_m = [0.5, 0.5, 0.3] }, { circle_m = [0.5, 0.5, 0.1] }]\n"
+      "spacing_m = 0.05",
+      "particles.holes[1]", "lies inside hole 0");
+  expect_refused("outline_m = [[0, 0], [1, 0], [1, 1], [0.99, 1.01], [0, 1]]\nspacing_m = 0.05",
+                 "particles.outline_m", "shorter than half the spacing");
+}
+
+}  // namespace
