@@ -47,6 +47,14 @@ if(TSPH_BUILD_TESTS)
                        ENVIRONMENT "TSPH_BUILD=${PROJECT_BINARY_DIR};OMP_PROC_BIND=false"
                        TIMEOUT 300)
   # END acc
+  # The plate with a hole (bench/studies/kirsch.py --quick, a few seconds): the case runs 10
+  # transits without a blow-up, its rim holds σ_rr = 0, and K is the measured 2.759.
+  add_test(NAME study.kirsch_quick
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/studies/kirsch.py --quick
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/study_kirsch_quick)
+  set_tests_properties(study.kirsch_quick PROPERTIES
+                       ENVIRONMENT "TSPH_BUILD=${PROJECT_BINARY_DIR};OMP_PROC_BIND=false"
+                       TIMEOUT 600)
 endif()
 
 # ---- tensile ----

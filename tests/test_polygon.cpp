@@ -4,7 +4,8 @@
 //   no virtual cell lies in a hole or in a notch (each cell's centroid is inside the body);
 //   every loop particle is on the boundary of the cells, every lattice particle inside;
 //   what is refused: an outline that crosses itself, a hole outside the outline or across
-//   another, a loop edge shorter than half the spacing.
+//   another, a loop edge shorter than half the spacing;
+//   the selectors of a polygon's parts: outline_edge, hole, and point_m on any body.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -169,6 +170,59 @@ TEST(Polygon, WhatIsRefused) {
       "particles.holes[1]", "lies inside hole 0");
   expect_refused("outline_m = [[0, 0], [1, 0], [1, 1], [0.99, 1.01], [0, 1]]\nspacing_m = 0.05",
                  "particles.outline_m", "shorter than half the spacing");
+}
+
+TEST(Polygon, SelectorsFollowItsEdgesAndHoles) {
+  const std::string layout = R"(outline_m = [[0, 0], [1, 0], [1, 1], [0, 1]]
+holes = [{ circle_m = [0.3, 0.5, 0.2] }, { polygon_m = [[0.65, 0.3], [0.85, 0.3], [0.75, 0.6]] }]
+spacing_m = 0.05)";
+  const std::string groups = R"toml(
+[[boundary]]
+name = "edge"
+where = { outline_edge = 1 }
+velocity_x = 0.0
+[[boundary]]
+name = "round"
+where = { hole = 0 }
+velocity_x = 0.0
+[[boundary]]
+name = "triangle"
+where = { hole = 1 }
+velocity_x = 0.0
+[[boundary]]
+name = "point"
+where = { point_m = [0.0, 0.5] }
+velocity_y = 0.0
+)toml";
+  const tsph::Scene s = tsph::parse_scene(scene(layout) + groups, "polygon.toml");
+  const tsph::InitialState init = tsph::build_initial_state(s);
+  ASSERT_EQ(init.group_sizes.size(), 4u);
+  EXPECT_EQ(init.group_sizes[0], 21u);  // x = 1, corners included
+  EXPECT_EQ(init.group_sizes[1], 25u);  // round(2π 0.2 / 0.05) rim particles
+  // The triangle's edges: 0.2, √(0.1² + 0.3²) twice: 4 + 6 + 6 pieces, one particle each.
+  EXPECT_EQ(init.group_sizes[2], 16u);
+  EXPECT_EQ(init.group_sizes[3], 1u);
+  for (std::size_t i = 0; i < init.size(); ++i)
+    if (init.combination[i] >= 0 && init.x[i] < 0.01) {
+      EXPECT_DOUBLE_EQ(init.y[i], 0.5);  // the point's one particle
+    }
+
+  const auto refused = [&](const std::string& body, const std::string& where,
+                           const std::string& what) {
+    SCOPED_TRACE(where);
+    try {
+      (void)tsph::parse_scene(
+          scene(body) + "[[boundary]]\nname = \"g\"\nwhere = " + where + "\nvelocity_x = 0.0\n",
+          "polygon.toml");
+      ADD_FAILURE() << "not refused";
+    } catch (const tsph::SceneError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  refused(layout, "{ outline_edge = 4 }", "must be an edge of the outline, 0 to 3");
+  refused(layout, "{ hole = 2 }", "must be a hole's index, 0 to 1");
+  refused("outline_m = [[0, 0], [1, 0], [1, 1]]\nspacing_m = 0.1", "{ hole = 0 }",
+          "particles.holes has none");
 }
 
 }  // namespace

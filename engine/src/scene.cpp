@@ -70,6 +70,19 @@ double SpaceFunction::operator()(double x, double y) const {
   return 0;
 }
 
+namespace {
+/// Whether (x, y) lies within `tol` of the segment p q.
+bool near_segment(double x, double y, std::array<double, 2> p, std::array<double, 2> q,
+                  double tol) {
+  const double ex = q[0] - p[0], ey = q[1] - p[1];
+  const double len2 = ex * ex + ey * ey;
+  double s = len2 > 0 ? ((x - p[0]) * ex + (y - p[1]) * ey) / len2 : 0.0;
+  s = std::clamp(s, 0.0, 1.0);
+  const double dx = x - (p[0] + s * ex), dy = y - (p[1] + s * ey);
+  return dx * dx + dy * dy <= tol * tol;
+}
+}  // namespace
+
 bool Selector::contains(double x, double y, double tol_used) const {
   switch (kind) {
     case Kind::LineX:
@@ -79,16 +92,16 @@ bool Selector::contains(double x, double y, double tol_used) const {
     case Kind::Box:
       return x >= a[0] - tol_used && x <= a[2] + tol_used && y >= a[1] - tol_used &&
              y <= a[3] + tol_used;
-    case Kind::Segment: {
-      const double ex = a[2] - a[0], ey = a[3] - a[1];
-      const double len2 = ex * ex + ey * ey;
-      double s = len2 > 0 ? ((x - a[0]) * ex + (y - a[1]) * ey) / len2 : 0.0;
-      s = std::clamp(s, 0.0, 1.0);
-      const double dx = x - (a[0] + s * ex), dy = y - (a[1] + s * ey);
-      return dx * dx + dy * dy <= tol_used * tol_used;
-    }
+    case Kind::Segment:
+      return near_segment(x, y, {a[0], a[1]}, {a[2], a[3]}, tol_used);
     case Kind::Circle:
       return std::abs(std::hypot(x - a[0], y - a[1]) - a[2]) <= tol_used;
+    case Kind::Point:
+      return std::hypot(x - a[0], y - a[1]) <= tol_used;
+    case Kind::Loop:
+      for (std::size_t k = 0; k < loop.size(); ++k)
+        if (near_segment(x, y, loop[k], loop[(k + 1) % loop.size()], tol_used)) return true;
+      return false;
   }
   return false;
 }

@@ -127,10 +127,11 @@ struct SpaceFunction {
 
 /// Which real particles a boundary group holds.
 struct Selector {
-  enum class Kind { LineX, LineY, Box, Segment, Circle };
+  enum class Kind { LineX, LineY, Box, Segment, Circle, Point, Loop };
   Kind kind = Kind::LineX;
   std::array<double, 4> a{0, 0, 0, 0};  // LineX/LineY: a[0] = c; Box: x0 y0 x1 y1; Segment: ends;
-                                        // Circle: cx cy r
+                                        // Circle: cx cy r; Point: x y
+  std::vector<std::array<double, 2>> loop;  // Loop: a closed polygon's corners (a polygon hole)
   double tol = -1;                      // < 0: a quarter of the smallest spacing
   /// True when (x, y) is selected, with the tolerance `tol_used` (tol, or the default).
   bool contains(double x, double y, double tol_used) const;

@@ -4,22 +4,31 @@
 
 namespace tsph::scene_file {
 
-Selector parse_selector(const TableReader& group, int dim) {
+Selector parse_selector(const TableReader& group, const ParticleLayout& particles) {
+  const int dim = particles.dim();
+  const bool polygon = particles.shape == ParticleShape::Polygon;
   const Context& c = group.context();
   const toml::node& where = group.required("where");
   const std::string key = group.key("where");
   const toml::table* t = where.as_table();
-  const std::string forms = dim == 1
-                                ? "{ x_m = x } or { box_m = [x0, x1] }, each with an optional tol_m"
-                                : "{ x_m = x }, { y_m = y }, { box_m = [x0, y0, x1, y1] }, "
-                                  "{ segment_m = [x0, y0, x1, y1] } or { circle_m = [cx, cy, r] }, "
-                                  "each with an optional tol_m";
+  const std::string forms =
+      dim == 1 ? "{ x_m = x }, { box_m = [x0, x1] } or { point_m = [x] }, each with an optional "
+                 "tol_m"
+               : "{ x_m = x }, { y_m = y }, { box_m = [x0, y0, x1, y1] }, "
+                 "{ segment_m = [x0, y0, x1, y1] }, { circle_m = [cx, cy, r] }, "
+                 "{ point_m = [x, y] }, { outline_edge = k } or { hole = k } (polygon bodies), "
+                 "each with an optional tol_m";
   if (!t) c.fail(&where, key, "must be " + forms + ", got a " + type_name(where));
-  const TableReader any(c, *t, key, {"x_m", "y_m", "box_m", "segment_m", "circle_m", "tol_m"});
-  const std::string form =
-      any.only_one_of({"x_m", "y_m", "box_m", "segment_m", "circle_m"}, forms, where);
+  const std::vector<std::string> all{"x_m",      "y_m",     "box_m",        "segment_m",
+                                     "circle_m", "point_m", "outline_edge", "hole"};
+  std::vector<std::string> keys = all;
+  keys.push_back("tol_m");
+  const TableReader any(c, *t, key, keys);
+  const std::string form = any.only_one_of(all, forms, where);
   const TableReader r(c, *t, key, {form, "tol_m"});
   Selector s;
+  if ((form == "outline_edge" || form == "hole") && !polygon)
+    r.fail(form, "selects a part of a shape = \"polygon\" body; this scene's body is not one");
   if (form == "x_m") {
     s.kind = Selector::Kind::LineX;
     s.a[0] = r.number("x_m");
@@ -27,6 +36,36 @@ Selector parse_selector(const TableReader& group, int dim) {
     if (dim == 1) r.fail("y_m", "a \"line\" (1D) scene has no y; use x_m or box_m");
     s.kind = Selector::Kind::LineY;
     s.a[0] = r.number("y_m");
+  } else if (form == "point_m") {
+    s.kind = Selector::Kind::Point;
+    const auto p = r.numbers("point_m", dim, per_axis(dim));
+    s.a = {p[0], dim == 2 ? p[1] : 0.0, 0, 0};
+  } else if (form == "outline_edge") {
+    const std::int64_t k = r.integer("outline_edge", -1);
+    const auto n = std::int64_t(particles.outline.size());
+    if (k < 0 || k >= n)
+      r.fail("outline_edge", "must be an edge of the outline, 0 to " + std::to_string(n - 1) +
+                                 " (edge k runs from corner k to corner k + 1), got " +
+                                 std::to_string(k));
+    const auto& p = particles.outline[std::size_t(k)];
+    const auto& q = particles.outline[std::size_t((k + 1) % n)];
+    s.kind = Selector::Kind::Segment;
+    s.a = {p[0], p[1], q[0], q[1]};
+  } else if (form == "hole") {
+    const std::int64_t k = r.integer("hole", -1);
+    const auto n = std::int64_t(particles.holes.size());
+    if (k < 0 || k >= n)
+      r.fail("hole", n == 0 ? std::string("selects a hole, but particles.holes has none")
+                            : "must be a hole's index, 0 to " + std::to_string(n - 1) + ", got " +
+                                  std::to_string(k));
+    const PolygonHole& h = particles.holes[std::size_t(k)];
+    if (h.polygon.empty()) {
+      s.kind = Selector::Kind::Circle;
+      s.a = {h.circle[0], h.circle[1], h.circle[2], 0};
+    } else {
+      s.kind = Selector::Kind::Loop;
+      s.loop = h.polygon;
+    }
   } else if (form == "box_m") {
     s.kind = Selector::Kind::Box;
     const auto b = r.numbers("box_m", 2 * dim,
@@ -55,7 +94,9 @@ Selector parse_selector(const TableReader& group, int dim) {
   return s;
 }
 
-std::vector<BoundaryGroup> parse_boundaries(const TableReader& root, int dim) {
+std::vector<BoundaryGroup> parse_boundaries(const TableReader& root,
+                                            const ParticleLayout& particles) {
+  const int dim = particles.dim();
   const Context& c = root.context();
   std::vector<std::string> keys{"name",      "where",     "traction_normal",
                                 "stress_nn", "stress_nt", "velocity"};
@@ -68,7 +109,7 @@ std::vector<BoundaryGroup> parse_boundaries(const TableReader& root, int dim) {
     b.name = r.string("name");
     for (const auto& other : groups)
       if (other.name == b.name) r.fail("name", "duplicate boundary group name " + quoted(b.name));
-    b.where = parse_selector(r, dim);
+    b.where = parse_selector(r, particles);
     for (int i = 0; i < COMPONENTS; ++i) {
       const char* k = component_key(Component(i));
       if (!r.has(k)) continue;

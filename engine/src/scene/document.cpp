@@ -121,7 +121,7 @@ Scene parse_document(const toml::table& doc, const std::string& name) {
   }
   check_derived(root, s);
   s.initial = parse_initial(root, s.dim());
-  s.boundaries = parse_boundaries(root, s.dim());
+  s.boundaries = parse_boundaries(root, s.particles);
   s.probes = parse_probes(root, s.dim());
   s.virtuals = parse_virtual(root);
   s.cracks = parse_cracks(root, s.dim());

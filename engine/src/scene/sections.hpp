@@ -12,8 +12,9 @@ KernelOptions parse_kernel(const TableReader& root);
 TimeOptions parse_time(const TableReader& root);
 std::array<SpaceFunction, COMPONENTS> parse_initial(const TableReader& root, int dim);
 // boundaries.cpp
-Selector parse_selector(const TableReader& group, int dim);
-std::vector<BoundaryGroup> parse_boundaries(const TableReader& root, int dim);
+Selector parse_selector(const TableReader& group, const ParticleLayout& particles);
+std::vector<BoundaryGroup> parse_boundaries(const TableReader& root,
+                                            const ParticleLayout& particles);
 std::vector<Probe> parse_probes(const TableReader& root, int dim);
 // options.cpp
 VirtualOptions parse_virtual(const TableReader& root);
