@@ -81,6 +81,42 @@ void check_loops(const Scene& scene, const std::vector<Polygon>& loops) {
     }
 }
 
+/// The loop's pieces binned on the lattice's cells (side = the spacing), each in every cell its
+/// bounding box grown by `reach` meets: a point's pieces within `reach` are all in its own cell's
+/// bin, so the clearance test costs a few pieces per point, not the whole perimeter.
+class SegmentBins {
+ public:
+  SegmentBins(const std::vector<double>& x, const std::vector<double>& y,
+              const std::vector<std::array<int, 2>>& edges, const ParticleLayout& L, double reach)
+      : x0_(L.origin[0] - reach),
+        y0_(L.origin[1] - reach),
+        side_(L.spacing(0)),
+        nx_(L.count[0] + 2),
+        ny_(L.count[1] + 2),
+        bins_(std::size_t(nx_) * ny_) {
+    for (const auto& e : edges) {
+      const K::Segment_2 seg(Point(x[e[0]], y[e[0]]), Point(x[e[1]], y[e[1]]));
+      const int i0 = cell(std::min(x[e[0]], x[e[1]]) - reach, x0_, nx_);
+      const int i1 = cell(std::max(x[e[0]], x[e[1]]) + reach, x0_, nx_);
+      const int j0 = cell(std::min(y[e[0]], y[e[1]]) - reach, y0_, ny_);
+      const int j1 = cell(std::max(y[e[0]], y[e[1]]) + reach, y0_, ny_);
+      for (int j = j0; j <= j1; ++j)
+        for (int i = i0; i <= i1; ++i) bins_[std::size_t(j) * nx_ + i].push_back(seg);
+    }
+  }
+  const std::vector<K::Segment_2>& near(const Point& p) const {
+    return bins_[std::size_t(cell(p.y(), y0_, ny_)) * nx_ + cell(p.x(), x0_, nx_)];
+  }
+
+ private:
+  int cell(double v, double v0, int n) const {
+    return std::clamp(int(std::floor((v - v0) / side_)), 0, n - 1);
+  }
+  double x0_, y0_, side_;
+  int nx_, ny_;
+  std::vector<std::vector<K::Segment_2>> bins_;
+};
+
 }  // namespace
 
 void polygon_layout(const Scene& scene, InitialState& s) {
@@ -125,16 +161,14 @@ void polygon_layout(const Scene& scene, InitialState& s) {
   // CLEARANCE · h from every loop (so no cell is a sliver). Jittered as the rectangle's interior.
   std::mt19937_64 rng(L.seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::vector<K::Segment_2> segments;
-  for (const auto& e : edges)
-    segments.emplace_back(Point(s.x[e[0]], s.y[e[0]]), Point(s.x[e[1]], s.y[e[1]]));
+  const SegmentBins bins(s.x, s.y, edges, L, CLEARANCE * h);
   const auto in_body = [&](const Point& p, double clearance) {
+    const double d2 = clearance * clearance * h * h;
+    for (const auto& seg : bins.near(p))
+      if (CGAL::to_double(CGAL::squared_distance(p, seg)) < d2) return false;
     if (loops[0].bounded_side(p) != CGAL::ON_BOUNDED_SIDE) return false;
     for (std::size_t k = 1; k < loops.size(); ++k)
       if (loops[k].bounded_side(p) != CGAL::ON_UNBOUNDED_SIDE) return false;
-    const double d2 = clearance * clearance * h * h;
-    for (const auto& seg : segments)
-      if (CGAL::to_double(CGAL::squared_distance(p, seg)) < d2) return false;
     return true;
   };
   for (int j = 0; j < L.count[1]; ++j)
