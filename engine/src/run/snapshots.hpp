@@ -64,75 +64,11 @@ inline void add_stress_fields(Snapshot& snap, const std::vector<std::vector<doub
   snap.tensors.emplace_back("stress", tensor);
 }
 
-/// The real particles' fields as the VTP writer takes them (docs/run_folder.md lists them).
-template <class Solver>
-Snapshot snapshot_of(const Solver& s, const RunContext& run) {
-  constexpr int Dim = Solver::State::Dim, NS = Solver::NS;
+/// A particle set's positions, velocities and stress fields (add_stress_fields) as the VTP
+/// writer takes them: all of a virtual snapshot, and the first part of a real one.
+template <int Dim, int NS, class HostSet>
+Snapshot set_snapshot(const HostSet& h, const Scene& scene) {
   const char* voigt[3] = {"xx", "yy", "xy"};
-  const Scene& scene = run.scene;
-  const InitialState& init = run.init;
-  auto h = s.real().to_host();
-  Snapshot snap;
-  snap.dim = Dim;
-  snap.n = h.size();
-  snap.x.resize(snap.n);
-  if (Dim == 2) snap.y.resize(snap.n);
-  std::array<std::vector<double>, 3> vel, dis;
-  for (int d = 0; d < Dim; ++d) {
-    vel[d].resize(snap.n);
-    dis[d].resize(snap.n);
-  }
-  std::vector<std::vector<double>> st(NS, std::vector<double>(snap.n));
-  std::vector<double> vol(snap.n), group(snap.n);
-  auto disp = s.displacement();
-  for (int d = 0; d < Dim; ++d) {
-    auto hd = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), disp[d]);
-    for (std::size_t i = 0; i < snap.n; ++i) dis[d][i] = double(hd(i));
-  }
-  for (std::size_t i = 0; i < snap.n; ++i) {
-    snap.x[i] = double(h.position(0)(i));
-    if constexpr (Dim == 2) snap.y[i] = double(h.position(1)(i));
-    for (int d = 0; d < Dim; ++d) vel[d][i] = double(h.velocity(d)(i));
-    for (int c = 0; c < NS; ++c) st[c][i] = double(h.stress(c)(i));
-    vol[i] = double(h.volume()(i));
-    group[i] = h.group()(i);
-  }
-  snap.vectors.emplace_back("velocity", vel);
-  snap.vectors.emplace_back("displacement", dis);
-  for (int c = 0; c < NS; ++c) snap.scalars.emplace_back(std::string("stress_") + voigt[c], st[c]);
-  add_stress_fields(snap, st, scene);
-  snap.scalars.emplace_back("volume", vol);
-  snap.scalars.emplace_back("boundary_combination", group);
-  if (init.id.size() == snap.n)
-    snap.integers.emplace_back("id", std::vector<std::int64_t>(init.id.begin(), init.id.end()));
-  // One 0/1 array per boundary group, named after it, and per crack's faces (the implicit
-  // traction-free group after the scene's): the legend of boundary_combination.
-  const std::size_t named = scene.boundaries.size();
-  for (std::size_t g = 0; g < named + scene.cracks.size(); ++g) {
-    std::vector<std::int64_t> member(snap.n, 0);
-    for (std::size_t i = 0; i < snap.n && i < init.combination.size(); ++i) {
-      const int c = init.combination[i];
-      if (c < 0) continue;
-      const auto& groups = init.combinations[std::size_t(c)].groups;
-      member[i] = std::find(groups.begin(), groups.end(), int(g)) != groups.end();
-    }
-    snap.integers.emplace_back(g < named ? "group_" + scene.boundaries[g].name
-                                         : "group_crack" + std::to_string(g - named) + "_faces",
-                               member);
-  }
-  if (init.split_particles > 0 && init.face.size() == snap.n)
-    snap.integers.emplace_back("crack_face",
-                               std::vector<std::int64_t>(init.face.begin(), init.face.end()));
-  return snap;
-}
-
-/// The virtual particles (stress points) as the VTP writer takes them: positions, velocity and
-/// the stress fields of snapshot_of.
-template <class Solver>
-Snapshot virtual_snapshot_of(const Solver& s, const RunContext& run) {
-  constexpr int Dim = Solver::State::Dim, NS = Solver::NS;
-  const char* voigt[3] = {"xx", "yy", "xy"};
-  auto h = s.virtuals().to_host();
   Snapshot snap;
   snap.dim = Dim;
   snap.n = h.size();
@@ -149,8 +85,69 @@ Snapshot virtual_snapshot_of(const Solver& s, const RunContext& run) {
   }
   snap.vectors.emplace_back("velocity", vel);
   for (int c = 0; c < NS; ++c) snap.scalars.emplace_back(std::string("stress_") + voigt[c], st[c]);
-  add_stress_fields(snap, st, run.scene);
+  add_stress_fields(snap, st, scene);
   return snap;
+}
+
+/// What a real snapshot holds that does not change during a run: the ids, one 0/1 array per
+/// boundary group (named after it) and per crack's faces (the implicit traction-free group after
+/// the scene's), the legend of boundary_combination, and the crack-face flag.
+inline std::vector<std::pair<std::string, std::vector<std::int64_t>>> fixed_fields(
+    const RunContext& run) {
+  const Scene& scene = run.scene;
+  const InitialState& init = run.init;
+  const std::size_t n = init.size();
+  std::vector<std::pair<std::string, std::vector<std::int64_t>>> out;
+  out.emplace_back("id", std::vector<std::int64_t>(init.id.begin(), init.id.end()));
+  const std::size_t named = scene.boundaries.size();
+  for (std::size_t g = 0; g < named + scene.cracks.size(); ++g) {
+    std::vector<std::int64_t> member(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const int c = init.combination[i];
+      if (c < 0) continue;
+      const auto& groups = init.combinations[std::size_t(c)].groups;
+      member[i] = std::find(groups.begin(), groups.end(), int(g)) != groups.end();
+    }
+    out.emplace_back(g < named ? "group_" + scene.boundaries[g].name
+                               : "group_crack" + std::to_string(g - named) + "_faces",
+                     member);
+  }
+  if (init.split_particles > 0)
+    out.emplace_back("crack_face", std::vector<std::int64_t>(init.face.begin(), init.face.end()));
+  return out;
+}
+
+/// The real particles' fields as the VTP writer takes them (docs/run_folder.md lists them);
+/// `fixed` from fixed_fields.
+template <class Solver>
+Snapshot snapshot_of(const Solver& s, const RunContext& run,
+                     const std::vector<std::pair<std::string, std::vector<std::int64_t>>>& fixed) {
+  constexpr int Dim = Solver::State::Dim;
+  auto h = s.real().to_host();
+  Snapshot snap = set_snapshot<Dim, Solver::NS>(h, run.scene);
+  std::array<std::vector<double>, 3> dis;
+  auto disp = s.displacement();
+  for (int d = 0; d < Dim; ++d) {
+    auto hd = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), disp[d]);
+    dis[d].resize(snap.n);
+    for (std::size_t i = 0; i < snap.n; ++i) dis[d][i] = double(hd(i));
+  }
+  std::vector<double> vol(snap.n), group(snap.n);
+  for (std::size_t i = 0; i < snap.n; ++i) {
+    vol[i] = double(h.volume()(i));
+    group[i] = h.group()(i);
+  }
+  snap.vectors.emplace_back("displacement", dis);
+  snap.scalars.emplace_back("volume", vol);
+  snap.scalars.emplace_back("boundary_combination", group);
+  snap.integers = fixed;
+  return snap;
+}
+
+/// The virtual particles (stress points) as the VTP writer takes them.
+template <class Solver>
+Snapshot virtual_snapshot_of(const Solver& s, const RunContext& run) {
+  return set_snapshot<Solver::State::Dim, Solver::NS>(s.virtuals().to_host(), run.scene);
 }
 
 /// The virtual-particle snapshot beside a real one: snapshots/virtual_<digits>.vtp.
@@ -162,7 +159,7 @@ inline std::string virtual_name(const std::string& real_name) {
 template <class Solver>
 class Snapshots : public Observer<Solver> {
  public:
-  explicit Snapshots(const RunContext& run) : run_(run) {}
+  explicit Snapshots(const RunContext& run) : run_(run), fixed_(fixed_fields(run)) {}
 
   void start(const Solver& s) override { take(s); }
   void sample(const Solver& s) override {
@@ -204,7 +201,7 @@ class Snapshots : public Observer<Solver> {
     if (!run_.options.write_files) return;
     char name[64];
     std::snprintf(name, sizeof name, "snapshots/real_%06ld.vtp", s.step_count());
-    write_vtp((run_.out / name).string(), snapshot_of(s, run_));
+    write_vtp((run_.out / name).string(), snapshot_of(s, run_, fixed_));
     const bool virtuals = run_.scene.output.virtual_snapshots;
     if (virtuals) write_vtp((run_.out / virtual_name(name)).string(), virtual_snapshot_of(s, run_));
     pvd_.emplace_back(s.time(), name);
@@ -230,6 +227,7 @@ class Snapshots : public Observer<Solver> {
   }
 
   const RunContext& run_;
+  const std::vector<std::pair<std::string, std::vector<std::int64_t>>> fixed_;  // fixed_fields
   std::vector<std::pair<double, std::string>> pvd_;  // the snapshots written so far
 };
 
