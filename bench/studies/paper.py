@@ -174,6 +174,13 @@ def read_vtp(path):
     return out
 
 
+def reference_x(first, d):
+    """The step-0 position of each particle of snapshot `d`, matched by its id. Not points −
+    displacement: fixed particles accumulate a displacement without moving."""
+    x_of = dict(zip(first["id"].tolist(), first["points"][:, 0]))
+    return np.array([x_of[i] for i in d["id"].tolist()])
+
+
 def read_pvd(run_dir):
     import xml.etree.ElementTree as ET
 
@@ -613,9 +620,14 @@ def make_figures(out, R, res, rd, ok, pr0, en, g, vib, curves, dsif, e_in):
     def save(fig, name):
         fig.tight_layout()
         p = os.path.join(out, name)
-        fig.savefig(p, dpi=110)
+        fig.savefig(p, dpi=110, bbox_inches="tight")  # "tight" keeps a legend set below the axes
         plt.close(fig)
         files.append(name)
+
+    def legend_below(a, ncol=2):
+        # Below the axes, where no curve is: the step responses fill every corner of the plot.
+        a.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=ncol,
+                 frameon=False)
 
     def probe(n, col="end.stress_xx"):
         p = read_csv(os.path.join(rd(n), "probes.csv"))
@@ -634,7 +646,7 @@ def make_figures(out, R, res, rd, ok, pr0, en, g, vib, curves, dsif, e_in):
                        label=f"κ = {k} (masked {res[n]['summary']['errors']['stress_at_end_masked']:.3g} %)")
         a.set(xlabel="t (ms)", title=title)
         a.grid(alpha=0.3)
-        a.legend(fontsize=8, loc="lower right")
+        legend_below(a)
     ax[0].set_ylabel("σ(L, t) (MPa)")
     fig.suptitle("Fig. 2 — shock bar, stress at the fixed end, C = 1", fontsize=10)
     save(fig, "fig2.png")
@@ -652,7 +664,7 @@ def make_figures(out, R, res, rd, ok, pr0, en, g, vib, curves, dsif, e_in):
                      f"0.44 m), Δt = {g['dt']:.3g} s")
     ax.set(xlabel="t (ms)", ylabel="σ (MPa)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right")
+    legend_below(ax)
     save(fig, "fig3.png")
 
     # Fig. 4: κ = 1.2, C ∈ {1, 0.5, 0.1}.
@@ -669,7 +681,7 @@ def make_figures(out, R, res, rd, ok, pr0, en, g, vib, curves, dsif, e_in):
     ax.set(xlabel="t (ms)", ylabel="σ(L, t) (MPa)",
            title="Fig. 4 — shock bar, κ = 1.2, Courant number (C = 1.05 diverges)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right")
+    legend_below(ax)
     save(fig, "fig4.png")
 
     # Fig. 5: velocity at mid-bar.
@@ -691,7 +703,7 @@ def make_figures(out, R, res, rd, ok, pr0, en, g, vib, curves, dsif, e_in):
     ax.set(xlabel="t (ms)", ylabel="energy (kJ/m²)",
            title="Fig. 6 — shock bar energies, κ = 1.2, C = 1")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="center right")
+    legend_below(ax, ncol=3)
     save(fig, "fig6.png")
 
     # Fig. 8: vibrating bar profiles at the final time.
@@ -701,9 +713,10 @@ def make_figures(out, R, res, rd, ok, pr0, en, g, vib, curves, dsif, e_in):
                         ("vb_N201_moving", "moving particles, κ = 1.2", "C3x")):
         if not ok(n):
             continue
-        t_last, f_last = read_pvd(rd(n))[-1]
-        d = read_vtp(f_last)
-        x0 = d["points"][:, 0] - d["displacement"][:, 0]
+        snaps = read_pvd(rd(n))
+        d = read_vtp(snaps[-1][1])
+        t_last = snaps[-1][0]
+        x0 = reference_x(read_vtp(snaps[0][1]), d)
         ue, se = vib_exact(xe, t_last)
         ax[0].plot(x0[::5], d["displacement"][::5, 0] * 1e3, sty, ms=4, mfc="none", label=lab)
         ax[1].plot(x0[::5], d["stress_xx"][::5], sty, ms=4, mfc="none", label=lab)
@@ -722,9 +735,10 @@ def make_figures(out, R, res, rd, ok, pr0, en, g, vib, curves, dsif, e_in):
     n = "vb_N201_compact"
     if ok(n):
         snaps = read_pvd(rd(n))
+        first = read_vtp(snaps[0][1])
         for i, (ts, fp) in enumerate(snaps):
             d = read_vtp(fp)
-            x0 = d["points"][:, 0] - d["displacement"][:, 0]
+            x0 = reference_x(first, d)
             ax.plot(x0, d["stress_xx"], f"C{i % 10}-", lw=1.2, label=f"t = {ts:.3g} s")
             ax.plot(xe, vib_exact(xe, ts)[1], "k:", lw=0.8)
     ax.set(xlabel="x (m)", ylabel="σ_xx (Pa)",
