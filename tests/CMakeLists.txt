@@ -287,6 +287,9 @@ tsph_single_run_test(step_matrix)
 tsph_single_run_test(damping)
 # The wall boundary kind (velocity = { normal = v }) on a disk: uniform dilatation, a wall at rest.
 tsph_single_run_test(wall)
+# Force loads (force_n_per_m): against the stresses they spread to on an inclined edge; a hole's
+# rim length.
+tsph_single_run_test(force)
 
 # ---- docs ----
 # docs/scenes.md against the scene parser (tests/scene_keys.py): every key the parser accepts is

@@ -373,6 +373,59 @@ Scene clamped_plate_outward() {
   EXPECT_EQ(corners, 2) << "the far corners";
   return s;
 }
+/// The plate clamped on its left side, its right side loaded by a force_n_per_m (a ramped pull,
+/// a constant shear), bottom and top free "outward" edges that stop short of the right corners
+/// (a force's group shares no particle with another outward group). The right corners are
+/// corners of the edge, where the force is resolved on both facets. The reference finds the
+/// group's length on its own.
+Scene clamped_plate_force() {
+  Scene s = plate_scene(tsph::FiChoice::LinearExact);
+  auto left = group("left", tsph::Selector::Kind::LineX, 0.0);
+  left.prescribed = {{Component::VelocityX, constant(0)}, {Component::VelocityY, constant(0)}};
+  s.boundaries = {left};
+  for (auto [name, y] : {std::pair{"bottom", 0.0}, std::pair{"top", 0.6}}) {
+    tsph::BoundaryGroup g;
+    g.name = name;
+    g.where.kind = tsph::Selector::Kind::Box;
+    g.where.a = {0.0, y, 0.75, y};
+    g.traction = g.outward = true;
+    s.boundaries.push_back(g);
+  }
+  auto right = group("right", tsph::Selector::Kind::LineX, 0.8);
+  right.traction = right.outward = true;
+  right.turning.force = true;
+  right.turning.force_n_per_m[0].kind = TimeFunction::Kind::Table;
+  right.turning.force_n_per_m[0].table = {{0.0, 0.0}, {30 * s.time.dt, 2.0}};
+  right.turning.force_n_per_m[1] = constant(-1.2);
+  s.boundaries.push_back(right);
+  const auto init = tsph::build_initial_state(s);
+  int corners = 0;
+  for (std::size_t i = 0; i < init.size() && init.edge_prev.size() == init.size(); ++i) {
+    const int p = init.edge_prev[i], q = init.edge_next[i];
+    if (p < 0 || p == int(i) || q == int(i)) continue;
+    const double ax = init.x[i] - init.x[p], ay = init.y[i] - init.y[p];
+    const double bx = init.x[q] - init.x[i], by = init.y[q] - init.y[i];
+    corners += ax * bx + ay * by < std::sqrt(0.5) * std::hypot(ax, ay) * std::hypot(bx, by);
+  }
+  EXPECT_EQ(corners, 2) << "the loaded side's corners";
+  return s;
+}
+/// The spinning disk's rim loaded by a force_n_per_m instead of σ_nn, σ_nt: a traction fixed in
+/// x, y while the frames turn with the moving particles.
+Scene disk_force() {
+  Scene s = disk_scene();
+  auto& t = s.boundaries[0].turning;
+  t.stress_nn = t.stress_nt = TimeFunction{};
+  t.force = true;
+  t.force_n_per_m[0].kind = TimeFunction::Kind::Table;
+  t.force_n_per_m[0].table = {{0.0, 0.0}, {30 * s.time.dt, 8.0}};
+  t.force_n_per_m[1] = constant(-3.0);
+  return s;
+}
+TEST(ReferenceVsParallel, ClampedPlateForceFixed) { compare_with_reference<2, E<false, false>>(clamped_plate_force()); }
+TEST(ReferenceVsParallel, ClampedPlateForceMovingJaumann) { compare_with_reference<2, E<true, true>>(clamped_plate_force()); }
+TEST(ReferenceVsParallel, DiskForceFixed) { compare_with_reference<2, E<false, false>>(disk_force()); }
+TEST(ReferenceVsParallel, DiskForceMovingJaumann) { compare_with_reference<2, E<true, true>>(disk_force()); }
 TEST(ReferenceVsParallel, ClampedPlateOutwardEdgesFixed) { compare_with_reference<2, E<false, false>>(clamped_plate_outward()); }
 TEST(ReferenceVsParallel, ClampedPlateOutwardEdgesMovingJaumann) { compare_with_reference<2, E<true, true>>(clamped_plate_outward()); }
 TEST(ReferenceVsParallel, Plate2DJaumann) { compare_with_reference<2, E<false, true>>(plate_scene(tsph::FiChoice::LinearExact)); }

@@ -107,9 +107,17 @@ struct TurningFrame {
   /// prescribed.
   bool wall = false;
   TimeFunction velocity_n;
+  /// force_n_per_m = [F_x, F_y]: a force per metre of thickness spread over the group's boundary
+  /// length L by the particles' shares of it, i.e. the traction t = F/L held as σ·n = t (σ_nn =
+  /// t·n, σ_nt = t·t in each particle's frame). `per_length` = 1/L, set with the initial state.
+  bool force = false;
+  std::array<TimeFunction, 2> force_n_per_m;
+  double per_length = 0;
   bool operator==(const TurningFrame& o) const {
     return stress_nn == o.stress_nn && stress_nt == o.stress_nt && wall == o.wall &&
-           velocity_n == o.velocity_n;
+           velocity_n == o.velocity_n && force == o.force &&
+           force_n_per_m[0] == o.force_n_per_m[0] && force_n_per_m[1] == o.force_n_per_m[1] &&
+           per_length == o.per_length;
   }
 };
 

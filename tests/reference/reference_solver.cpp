@@ -234,19 +234,23 @@ struct Prescription {
   std::vector<int> traction_axes;  // normal axis of each traction group holding the particle
   const BoundaryGroup* outward = nullptr;  // a traction_normal = "outward" group holding it
   int prev = -1, next = -1;                // its neighbours along the boundary of the mesh
+  double per_length = 0;                   // a force load's group: 1 / its boundary length
   bool corner = false;  // an outward particle whose two facets turn by more than 45° there
   bool has(Component c) const { return f[int(c)] != nullptr; }
 };
 
 /// The stress that best carries (σ_nn, σ_nt) on both facets of a corner, of outward normals a
 /// and b: the least-squares solution of the four conditions on (σ_xx, σ_yy, σ_xy).
-std::array<double, 3> corner_stress(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double snn,
-                                    double snt) {
+/// (σ_nn, σ_nt) of the facet of normal n are load(n).
+template <class Load>
+std::array<double, 3> corner_stress(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                                    const Load& load) {
   Eigen::Matrix<double, 4, 3> A;
   Eigen::Vector4d rhs;
   int row = 0;
   for (const Eigen::Vector2d& n : {a, b}) {
     const Eigen::Vector2d t(-n(1), n(0));
+    const auto [snn, snt] = load(n);
     // n·σ·n and n·σ·t, linear in (σ_xx, σ_yy, σ_xy).
     A.row(row) << n(0) * n(0), n(1) * n(1), 2 * n(0) * n(1);
     rhs(row++) = snn;
@@ -255,6 +259,16 @@ std::array<double, 3> corner_stress(const Eigen::Vector2d& a, const Eigen::Vecto
   }
   const Eigen::Vector3d x = A.colPivHouseholderQr().solve(rhs);
   return {x(0), x(1), x(2)};
+}
+
+/// What an outward edge holds on a facet of outward normal n at time t: (σ_nn, σ_nt) as given,
+/// or a force load's traction F/L resolved on n (σ·n = t).
+std::pair<double, double> frame_load(const Prescription& p, const Eigen::Vector2d& n, double t) {
+  const TurningFrame& tf = p.outward->turning;
+  if (!tf.force) return {tf.stress_nn(t), tf.stress_nt(t)};
+  const Eigen::Vector2d tr(tf.force_n_per_m[0](t) * p.per_length,
+                           tf.force_n_per_m[1](t) * p.per_length);
+  return {tr.dot(n), tr.dot(Eigen::Vector2d(-n(1), n(0)))};
 }
 
 double& slot(std::array<double, 2>& v, std::array<double, 3>& s, int c) {
@@ -491,6 +505,19 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
     if (pre[i].outward && (pre[i].prev < 0 || pre[i].next < 0))
       throw std::runtime_error("reference: particle " + std::to_string(i) +
                                " of an outward edge is not on the mesh boundary");
+  // A force load's length: the boundary pieces with both ends in its group.
+  for (const auto& grp : scene.boundaries) {
+    if (!grp.turning.force) continue;
+    double length = 0;
+    for (int i = 0; i < N; ++i) {
+      const int j = pre[i].next;
+      if (pre[i].outward == &grp && pre[j].outward == &grp)
+        length +=
+            (Vec(initial.x[j][0], initial.x[j][1]) - Vec(initial.x[i][0], initial.x[i][1])).norm();
+    }
+    for (int i = 0; i < N; ++i)
+      if (pre[i].outward == &grp) pre[i].per_length = 1 / length;
+  }
   // A corner of an outward edge with a side that is not one: the edge's own normal, from the
   // neighbour on the edge (the union of §5.6).
   for (int i = 0; i < N; ++i) {
@@ -644,15 +671,15 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
         sb[c] = value(op, [&](int K) { return sv[K][c]; });
       impose(dim, pre[i], t_half, vb, sb);
       if (pre[i].corner && !pre[i].outward->turning.wall) {
-        const TurningFrame& tf = pre[i].outward->turning;
-        sb = corner_stress(facets[i][1][0], facets[i][1][1], tf.stress_nn(t_half),
-                           tf.stress_nt(t_half));
+        sb = corner_stress(facets[i][1][0], facets[i][1][1],
+                           [&](const Vec& n) { return frame_load(pre[i], n, t_half); });
       } else if (pre[i].outward) {
         const TurningFrame& tf = pre[i].outward->turning;
         const Mat& Q = frame[i][1];
         Mat local = Q.transpose() * tensor(sb) * Q;
-        if (!tf.wall) local(0, 0) = tf.stress_nn(t_half);  // a wall keeps σ_nn
-        local(0, 1) = local(1, 0) = tf.stress_nt(t_half);
+        const auto [snn, snt] = frame_load(pre[i], Q.col(0), t_half);
+        if (!tf.wall) local(0, 0) = snn;  // a wall keeps σ_nn
+        local(0, 1) = local(1, 0) = snt;
         sb = voigt(Q * local * Q.transpose());
         if (tf.wall) set_normal_velocity(Q.col(0), tf.velocity_n(t_half), vb);
       }
@@ -701,14 +728,12 @@ RefState run_reference(const Scene& scene, const RefState& initial, const RefMes
         snew[i] = voigt(Q * local * Q.transpose());
         set_normal_velocity(Q.col(0), tf.velocity_n(t_new), vnew[i]);
       } else if (pre[i].corner) {  // all three stresses prescribed: no constrained law
-        const TurningFrame& tf = pre[i].outward->turning;
-        snew[i] = corner_stress(facets[i][2][0], facets[i][2][1], tf.stress_nn(t_new),
-                                tf.stress_nt(t_new));
+        snew[i] = corner_stress(facets[i][2][0], facets[i][2][1],
+                                [&](const Vec& n) { return frame_load(pre[i], n, t_new); });
       } else if (pre[i].outward) {
         const Mat old = frame[i][0].transpose() * tensor(st.sigma[i]) * frame[i][0];
         const Vec t_half_dir = frame[i][1].col(1);
-        const double snn = pre[i].outward->turning.stress_nn(t_new);
-        const double snt = pre[i].outward->turning.stress_nt(t_new);
+        const auto [snn, snt] = frame_load(pre[i], frame[i][2].col(0), t_new);
         Mat local;
         local(0, 0) = snn;
         local(0, 1) = local(1, 0) = snt;

@@ -54,6 +54,14 @@ BoundaryCombination combine(const Scene& scene, const std::vector<BoundaryGroup>
       owner[k] = g;
     }
     if (grp.outward) {
+      // A force is spread over its own group's length: a particle cannot share two groups'.
+      if (outward_owner >= 0 && (grp.turning.force || groups_all[outward_owner].turning.force))
+        throw SceneError(scene.file, scene.line_of("boundary." + grp.name), "boundary." + grp.name,
+                         "shares the particle (" + std::to_string(x) + ", " + std::to_string(y) +
+                             ") with the traction_normal = \"outward\" group \"" +
+                             groups_all[outward_owner].name +
+                             "\", and one of them carries a force_n_per_m, which is spread over "
+                             "its own group's length: let the groups meet at no particle");
       if (outward_owner >= 0 && !(bc.turning == grp.turning))
         throw SceneError(scene.file, scene.line_of("boundary." + grp.name), "boundary." + grp.name,
                          "prescribes stress_nn, stress_nt or velocity differently from group \"" +
@@ -150,7 +158,7 @@ void check_frame_implies_stresses(const Scene& scene, const std::vector<Boundary
     const double tol = 1e-9;
     const bool constants = pk.kind == TimeFunction::Kind::Constant &&
                            f.stress_nn.kind == TimeFunction::Kind::Constant &&
-                           f.stress_nt.kind == TimeFunction::Kind::Constant && !f.wall;
+                           f.stress_nt.kind == TimeFunction::Kind::Constant && !f.wall && !f.force;
     const double implied = coef[k][0] * f.stress_nn.value + coef[k][1] * f.stress_nt.value;
     const double scale = std::max({1.0, std::abs(implied), std::abs(pk.value)});
     std::string why;
@@ -170,6 +178,40 @@ void check_frame_implies_stresses(const Scene& scene, const std::vector<Boundary
                          ". Only a component the edge's σ_nn, σ_nt fix alone, at the same "
                          "constant value (a roller's stress_xy = 0 at the corner of a free edge "
                          "of normal ±x or ±y), may be prescribed with it");
+  }
+}
+}  // namespace
+
+namespace {
+/// A force_n_per_m group's traction F/L: L is the length of the boundary pieces (between
+/// neighbours along the boundary of the cells) whose two ends are both in the group, so that a
+/// particle's share of the force is F times half its two pieces over L, and an edge from corner
+/// to corner has L equal to its length.
+void spread_forces(const Scene& scene, InitialState& s, const std::vector<int>& next) {
+  const std::size_t n = s.size();
+  const auto in_group = [&](std::size_t i, int g) {
+    const int c = s.combination[i];
+    if (c < 0) return false;
+    const auto& gs = s.combinations[std::size_t(c)].groups;
+    return std::find(gs.begin(), gs.end(), g) != gs.end();
+  };
+  for (std::size_t g = 0; g < scene.boundaries.size(); ++g) {
+    const auto& grp = scene.boundaries[g];
+    if (!grp.turning.force) continue;
+    double length = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!in_group(i, int(g)) || next[i] < 0 || !in_group(std::size_t(next[i]), int(g))) continue;
+      const auto j = std::size_t(next[i]);
+      length += std::hypot(s.x[j] - s.x[i], s.y[j] - s.y[i]);
+    }
+    if (!(length > 0))
+      throw SceneError(scene.file, scene.line_of("boundary." + grp.name + ".force_n_per_m"),
+                       "boundary." + grp.name + ".force_n_per_m",
+                       "is spread over the group's length along the boundary, and the group has "
+                       "no two neighbouring particles on it (a force needs an edge, not a point)");
+    for (auto& c : s.combinations)
+      if (std::find(c.groups.begin(), c.groups.end(), int(g)) != c.groups.end())
+        c.turning.per_length = 1 / length;
   }
 }
 }  // namespace
@@ -213,6 +255,7 @@ void link_outward_edges(const Scene& scene, const std::vector<BoundaryGroup>& gr
     s.edge_next[i] = next_on || !prev_on ? next[i] : int(i);
     check_frame_implies_stresses(scene, groups_all, s, i);
   }
+  spread_forces(scene, s, next);
   // The stress components an outward edge's frame implies are held by the frame (it turns with
   // the body; an x/y component would not).
   for (auto& c : s.combinations)

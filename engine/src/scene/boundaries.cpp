@@ -98,8 +98,8 @@ std::vector<BoundaryGroup> parse_boundaries(const TableReader& root,
                                             const ParticleLayout& particles) {
   const int dim = particles.dim();
   const Context& c = root.context();
-  std::vector<std::string> keys{"name",      "where",     "traction_normal",
-                                "stress_nn", "stress_nt", "velocity"};
+  std::vector<std::string> keys{"name",      "where",    "traction_normal", "stress_nn",
+                                "stress_nt", "velocity", "force_n_per_m"};
   for (const auto& k : component_keys()) keys.push_back(k);
   std::vector<BoundaryGroup> groups;
   const auto tables = root.tables("boundary");
@@ -134,8 +134,40 @@ std::vector<BoundaryGroup> parse_boundaries(const TableReader& root,
                "must be \"outward\" or absent beside velocity = { normal = … } "
                "(its normal turns with the boundary)");
     }
+    // force_n_per_m = [F_x, F_y]: the traction F/L on the group's boundary length L, resolved in
+    // each particle's turning frame (so the group is an "outward" edge, of any shape).
+    const bool force = r.has("force_n_per_m");
+    if (force) {
+      if (dim == 1)
+        r.fail("force_n_per_m",
+               "a force per metre of thickness needs a 2D scene; in a \"line\" scene a load is "
+               "a stress: use stress_xx");
+      if (wall)
+        r.fail("force_n_per_m",
+               "is not prescribable beside velocity = { normal = … } (a wall holds v·n, not "
+               "σ_nn)");
+      for (const char* k : {"stress_nn", "stress_nt"})
+        if (r.has(k))
+          r.fail(k,
+                 "is set by force_n_per_m beside it (σ·n = F/L at every particle): leave it "
+                 "out");
+      if (r.has("traction_normal") && !r.get("traction_normal")->is_string())
+        r.fail("traction_normal",
+               "must be \"outward\" or absent beside force_n_per_m (the force is resolved in "
+               "each particle's turning (n, t) frame)");
+      const toml::node& fn = *r.get("force_n_per_m");
+      const toml::array* fa = fn.as_array();
+      if (!fa || fa->size() != 2)
+        r.fail("force_n_per_m",
+               "must be [F_x, F_y], two functions of time in N per metre of thickness, got " +
+                   (fa ? "an array of " + std::to_string(fa->size()) : "a " + type_name(fn)));
+      for (std::size_t k = 0; k < 2; ++k)
+        b.turning.force_n_per_m[k] =
+            parse_time_function(c, *fa->get(k), indexed(r.key("force_n_per_m"), k));
+      b.turning.force = true;
+    }
     const bool outward =
-        wall || (r.has("traction_normal") && r.get("traction_normal")->is_string());
+        wall || force || (r.has("traction_normal") && r.get("traction_normal")->is_string());
     if (outward) {
       if (dim == 1) r.fail("traction_normal", "traction edges need a 2D scene");
       const std::string kind = r.string("traction_normal", "outward");

@@ -2,8 +2,9 @@
 // Edges whose (n, t) frame turns with the body (scene.hpp TurningFrame; docs/method.md
 // §5.2-§5.4 in a rotated frame), the device side: the edge particles, their boundary neighbours,
 // the frames of the current step, and per boundary combination its kind and its prescribed
-// values. The kinds: a traction edge (traction_normal = "outward": σ_nn, σ_nt) and a wall
-// (velocity = { normal = v }: v·n, σ_nt). BoundaryConditions (boundary_conditions.hpp) fills the
+// values. The kinds: a traction edge (traction_normal = "outward": σ_nn, σ_nt), a wall
+// (velocity = { normal = v }: v·n, σ_nt) and a force load (force_n_per_m: the traction vector
+// F/L, resolved in each particle's frame). BoundaryConditions (boundary_conditions.hpp) fills the
 // frames before step 1 and the loads with the other prescribed values (fill_loads), and step 2
 // calls half() and full() for a particle of such an edge.
 #include <Kokkos_Core.hpp>
@@ -29,20 +30,28 @@ struct CurvedEdges {
   Kokkos::View<int*, Mem> corner;
   Kokkos::View<Scalar* [12], Mem> facet;
   // Per boundary combination: σ_nn, σ_nt at t^{n+½} (0, 1) and t^{n+1} (2, 3); a wall's v·n at
-  // t^{n+½} (4) and t^{n+1} (5).
+  // t^{n+½} (4) and t^{n+1} (5); a force load's traction vector (t_x, t_y) in place of σ_nn, σ_nt.
   Kokkos::View<Scalar* [6], Mem> load;
-  static constexpr int TRACTION = 0, WALL = 1;
+  static constexpr int TRACTION = 0, WALL = 1, FORCE = 2;
   Kokkos::View<int*, Mem> kind;  // per boundary combination
 
   std::size_t size() const { return particle.extent(0); }
 
   /// The kind of a combination's turning frame, for `kind`.
-  static int kind_of(const TurningFrame& f) { return f.wall ? WALL : TRACTION; }
+  static int kind_of(const TurningFrame& f) { return f.wall ? WALL : f.force ? FORCE : TRACTION; }
   /// Row `c` of the host table `load` (a mirror of `load`) for a combination's turning frame
   /// at t^{n+½} and t^{n+1}.
   template <class HostLoad>
   static void fill_loads(const TurningFrame& f, double t_half, double t_full, const HostLoad& load,
                          std::size_t c) {
+    if (f.force) {
+      load(c, 0) = Scalar(f.force_n_per_m[0](t_half) * f.per_length);
+      load(c, 1) = Scalar(f.force_n_per_m[1](t_half) * f.per_length);
+      load(c, 2) = Scalar(f.force_n_per_m[0](t_full) * f.per_length);
+      load(c, 3) = Scalar(f.force_n_per_m[1](t_full) * f.per_length);
+      load(c, 4) = load(c, 5) = Scalar(0);
+      return;
+    }
     load(c, 0) = Scalar(f.stress_nn(t_half));
     load(c, 1) = Scalar(f.stress_nt(t_half));
     load(c, 2) = Scalar(f.stress_nn(t_full));
@@ -73,14 +82,37 @@ struct CurvedEdges {
   KOKKOS_INLINE_FUNCTION void at_half(int i, int combo, Scalar (&fs)[3]) const {
     const int e = slot(i);
     if (corner(e)) {
-      corner_stress(facet(e, 4), facet(e, 5), facet(e, 6), facet(e, 7), load(combo, 0),
-                    load(combo, 1), fs);
+      corner_stress(facet(e, 4), facet(e, 5), facet(e, 6), facet(e, 7),
+                    facet_loads(combo, 0, e, 4).v, fs);
       return;
     }
     const Scalar nx = frame(e, 2), ny = frame(e, 3);
     Scalar snn, snt, stt;
     stress_to_frame(nx, ny, fs, snn, snt, stt);
-    stress_from_frame(nx, ny, load(combo, 0), load(combo, 1), stt, fs);
+    frame_load(combo, 0, nx, ny, snn, snt);
+    stress_from_frame(nx, ny, snn, snt, stt, fs);
+  }
+
+  /// σ_nn, σ_nt on a facet of normal n from row `combo`'s load at `at` (0: t^{n+½}, 2: t^{n+1}):
+  /// the prescribed pair, or a force load's traction vector resolved on n.
+  KOKKOS_INLINE_FUNCTION void frame_load(int combo, int at, Scalar nx, Scalar ny, Scalar& snn,
+                                         Scalar& snt) const {
+    if (kind(combo) == FORCE) {
+      traction_to_frame(nx, ny, load(combo, at), load(combo, at + 1), snn, snt);
+    } else {
+      snn = load(combo, at);
+      snt = load(combo, at + 1);
+    }
+  }
+  /// Both facets' (σ_nn, σ_nt) at a corner, the facets' normals from column `col` of `facet`.
+  struct FacetLoads {
+    Scalar v[2][2];
+  };
+  KOKKOS_INLINE_FUNCTION FacetLoads facet_loads(int combo, int at, int e, int col) const {
+    FacetLoads f;
+    frame_load(combo, at, facet(e, col), facet(e, col + 1), f.v[0][0], f.v[0][1]);
+    frame_load(combo, at, facet(e, col + 2), facet(e, col + 3), f.v[1][0], f.v[1][1]);
+    return f;
   }
 
   /// A wall at t^{n+½}: f_I keeps its σ_nn, σ_tt and v·t; σ_nt and v·n take the values there.
@@ -119,13 +151,14 @@ struct CurvedEdges {
                                       Scalar dt, Scalar (&s)[3]) const {
     const int e = slot(i);
     if (corner(e)) {  // all three components prescribed: no constrained law
-      corner_stress(facet(e, 8), facet(e, 9), facet(e, 10), facet(e, 11), load(combo, 2),
-                    load(combo, 3), s);
+      corner_stress(facet(e, 8), facet(e, 9), facet(e, 10), facet(e, 11),
+                    facet_loads(combo, 2, e, 8).v, s);
       return;
     }
     Scalar snn_old, snt_old, stt_old;
     stress_to_frame(frame(e, 0), frame(e, 1), s_old, snn_old, snt_old, stt_old);
-    const Scalar snn = load(combo, 2), snt = load(combo, 3);
+    Scalar snn, snt;
+    frame_load(combo, 2, frame(e, 4), frame(e, 5), snn, snt);
     const Scalar stt = stt_old + nu_bar * (snn - snn_old) +
                        dt * e_bar * tangential_rate(frame(e, 2), frame(e, 3), L);
     stress_from_frame(frame(e, 4), frame(e, 5), snn, snt, stt, s);

@@ -39,13 +39,23 @@ KOKKOS_INLINE_FUNCTION void stress_from_frame(Scalar nx, Scalar ny, Scalar snn, 
   s[voigt::XY] = (snn - stt) * nx * ny + snt * (nx * nx - ny * ny);
 }
 
-/// The stress at a corner of a traction edge, where its two facets, of outward normals a and b,
-/// turn by a finite angle: both facets carry the prescribed (σ_nn, σ_nt), four conditions on the
-/// three components, solved in the least-squares sense (exact when they agree: traction-free
-/// faces give σ = 0, σ_nn = q and σ_nt = 0 on both give σ = q I).
+/// σ_nn and σ_nt of a traction vector (t_x, t_y) held on a facet of outward normal n: σ·n = t
+/// gives σ_nn = t·n and σ_nt = t·(−n_y, n_x).
 template <class Scalar>
-KOKKOS_INLINE_FUNCTION void corner_stress(Scalar ax, Scalar ay, Scalar bx, Scalar by, Scalar snn,
-                                          Scalar snt, Scalar (&s)[3]) {
+KOKKOS_INLINE_FUNCTION void traction_to_frame(Scalar nx, Scalar ny, Scalar tx, Scalar ty,
+                                              Scalar& snn, Scalar& snt) {
+  snn = tx * nx + ty * ny;
+  snt = ty * nx - tx * ny;
+}
+
+/// The stress at a corner of a traction edge, where its two facets, of outward normals a and b,
+/// turn by a finite angle: facet f carries (σ_nn, σ_nt) = load[f], four conditions on the three
+/// components, solved in the least-squares sense (exact when they agree: traction-free faces
+/// give σ = 0, σ_nn = q and σ_nt = 0 on both give σ = q I, one traction vector t on both gives
+/// the σ with σ·a = σ·b = t).
+template <class Scalar>
+KOKKOS_INLINE_FUNCTION void corner_stress(Scalar ax, Scalar ay, Scalar bx, Scalar by,
+                                          const Scalar (&load)[2][2], Scalar (&s)[3]) {
   Scalar m[3][3] = {}, r[3] = {};
   const Scalar n[2][2] = {{ax, ay}, {bx, by}};
   for (int f = 0; f < 2; ++f) {
@@ -53,10 +63,9 @@ KOKKOS_INLINE_FUNCTION void corner_stress(Scalar ax, Scalar ay, Scalar bx, Scala
     // σ_nn and σ_nt as rows over (σ_xx, σ_yy, σ_xy), as stress_to_frame computes them.
     const Scalar row[2][3] = {{nx * nx, ny * ny, 2 * nx * ny},
                               {-nx * ny, nx * ny, nx * nx - ny * ny}};
-    const Scalar rhs[2] = {snn, snt};
     for (int k = 0; k < 2; ++k)
       for (int i = 0; i < 3; ++i) {
-        r[i] += row[k][i] * rhs[k];
+        r[i] += row[k][i] * load[f][k];
         for (int j = 0; j < 3; ++j) m[i][j] += row[k][i] * row[k][j];
       }
   }
@@ -71,6 +80,14 @@ KOKKOS_INLINE_FUNCTION void corner_stress(Scalar ax, Scalar ay, Scalar bx, Scala
   s[voigt::XX] = (c00 * r[0] + c01 * r[1] + c02 * r[2]) / det;
   s[voigt::YY] = (c01 * r[0] + c11 * r[1] + c12 * r[2]) / det;
   s[voigt::XY] = (c02 * r[0] + c12 * r[1] + c22 * r[2]) / det;
+}
+
+/// The same (σ_nn, σ_nt) on both facets.
+template <class Scalar>
+KOKKOS_INLINE_FUNCTION void corner_stress(Scalar ax, Scalar ay, Scalar bx, Scalar by, Scalar snn,
+                                          Scalar snt, Scalar (&s)[3]) {
+  const Scalar load[2][2] = {{snn, snt}, {snn, snt}};
+  corner_stress(ax, ay, bx, by, load, s);
 }
 
 /// Tangential stretching rate d_tt = t·L·t (= t·d·t) from L_ab = ∂v_a/∂x_b.
