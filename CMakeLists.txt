@@ -14,9 +14,16 @@ option(TSPH_NATIVE "Compile for the build machine's instruction set (-march=nati
 option(TSPH_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(TSPH_FP_CONTRACT "Let the host compiler fuse a*b+c into FMAs (faster, but OpenMP and Serial may then differ in the last bits; for benchmarks only)" OFF)
 option(TSPH_BUILD_BENCH "Build the Google Benchmark executables" ON)
+option(TSPH_BUILD_PYTHON "Build the Python module (python/; needs pybind11; not with Cuda)" ON)
+# Position-independent code everywhere: the Python module, a shared object, links the static
+# libraries (and Kokkos, which cmake/setup-deps.sh builds with PIC). The Cuda build has no module.
+if(NOT TSPH_BACKEND STREQUAL "Cuda")
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(TsphDependencies)
+include(GNUInstallDirs)
 
 add_library(tsph_options INTERFACE)
 add_library(tsph::options ALIAS tsph_options)
@@ -46,10 +53,12 @@ add_library(tsph_study INTERFACE)
 target_include_directories(tsph_study INTERFACE ${PROJECT_SOURCE_DIR}/bench)
 add_subdirectory(kernels)
 add_subdirectory(engine)
+include(TsphInstall)
 if(TSPH_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+add_subdirectory(python)  # after enable_testing: it registers python.module
 if(TSPH_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

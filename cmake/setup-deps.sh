@@ -15,7 +15,15 @@ PREFIX=$CACHE/kokkos-$KOKKOS_VERSION-serial-openmp
 PKGS=(build-essential cmake ninja-build pkg-config libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev
       libgtest-dev libgmock-dev libbenchmark-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
       zlib1g-dev libmuparser-dev python3-matplotlib python3-numpy python3-vtk9 dpkg-dev
-      clang libclang-rt-dev)  # clang + libFuzzer runtime: tests/fuzz (the fuzz.scene ctest)
+      clang libclang-rt-dev  # clang + libFuzzer runtime: tests/fuzz (the fuzz.scene ctest)
+      python3-dev pybind11-dev)  # the Python module (python/)
+# Position-independent code: the static Kokkos is linked into the Python module, a shared object.
+# The marker .complete records these options, so an install built with others (before PIC: an
+# empty marker) is rebuilt.
+OPTIONS=(-DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_STANDARD=17 -DKokkos_ENABLE_SERIAL=ON
+         -DKokkos_ENABLE_OPENMP=ON -DKokkos_ENABLE_TESTS=OFF -DKokkos_ENABLE_EXAMPLES=OFF
+         -DBUILD_SHARED_LIBS=OFF -DCMAKE_POSITION_INDEPENDENT_CODE=ON)
+stamp="kokkos $KOKKOS_VERSION; options ${OPTIONS[*]}"
 
 log() { printf 'tsph setup: %s\n' "$*" >&2; }
 as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
@@ -32,7 +40,7 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
-if [ -f "$PREFIX/.complete" ]; then exit 0; fi
+if [ -f "$PREFIX/.complete" ] && [ "$(cat "$PREFIX/.complete")" = "$stamp" ]; then exit 0; fi
 
 # --- Kokkos from Debian's trilinos source package -------------------------------------------
 work=$CACHE/src
@@ -71,11 +79,10 @@ grep -q 'set(Kokkos_VERSION_MINOR 4)' "$src/CMakeLists.txt" ||
 log "building Kokkos $KOKKOS_VERSION (Serial + OpenMP) into $PREFIX"
 bld=$work/kokkos-build-serial-openmp
 rm -rf "$bld"
-cmake -S "$src" -B "$bld" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_STANDARD=17 \
-  -DCMAKE_INSTALL_PREFIX="$PREFIX" -DKokkos_ENABLE_SERIAL=ON -DKokkos_ENABLE_OPENMP=ON \
-  -DKokkos_ENABLE_TESTS=OFF -DKokkos_ENABLE_EXAMPLES=OFF -DBUILD_SHARED_LIBS=OFF >/dev/null
+cmake -S "$src" -B "$bld" -G Ninja -DCMAKE_INSTALL_PREFIX="$PREFIX" "${OPTIONS[@]}" >/dev/null
 cmake --build "$bld" >/dev/null
+rm -rf "$PREFIX"  # no file of an install with other options stays behind
 cmake --install "$bld" >/dev/null
 rm -rf "$bld"
-touch "$PREFIX/.complete"
+printf '%s\n' "$stamp" >"$PREFIX/.complete"
 log "Kokkos installed in $PREFIX"

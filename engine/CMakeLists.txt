@@ -25,7 +25,8 @@ add_library(tsph_host STATIC
   src/run_folder.cpp
 )
 add_library(tsph::host ALIAS tsph_host)
-target_include_directories(tsph_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+target_include_directories(tsph_host PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                      PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(tsph_host PUBLIC tsph::options
                                 PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
@@ -57,8 +58,9 @@ add_library(tsph_engine STATIC
 )
 target_include_directories(tsph_engine PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 add_library(tsph::engine ALIAS tsph_engine)
-target_include_directories(tsph_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-                                              ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_include_directories(tsph_engine PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                              $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(tsph_engine PUBLIC tsph::host tsph::kernels tsph::options Kokkos::kokkos)
 
 add_executable(tsph_cli src/main.cpp)

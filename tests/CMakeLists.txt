@@ -309,3 +309,12 @@ tsph_single_run_test(output_fields)
 # Scene formulas (tsph/formula.hpp): the product-of-sines standing wave against the sum of its
 # two single-sine scenes, boundary formulas against the built-in forms they spell.
 tsph_single_run_test(formula)
+
+# ---- install ----
+# `cmake --install` into a fresh prefix, then a small project built against it with
+# find_package(tsph) runs a scene (tests/install_consumer).
+add_test(NAME install.find_package
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer/run.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_test)
+set_tests_properties(install.find_package PROPERTIES LABELS install TIMEOUT 600
+                                                     ENVIRONMENT "OMP_PROC_BIND=false")

@@ -9,6 +9,7 @@
 #include "tsph/checkpoint.hpp"
 #include "tsph/initial_state.hpp"
 #include "tsph/output.hpp"
+#include "tsph/run_record.hpp"
 #include "tsph/scene.hpp"
 
 namespace tsph {
@@ -33,6 +34,9 @@ struct RunOptions {
   std::string scene_text;      // stored in checkpoints, so a resume needs no scene file
   std::vector<std::string> overrides;
   const Checkpoint* resume = nullptr;  // continue from this checkpoint
+  /// Filled at the end of the run (also a failed or interrupted one) with its series and last
+  /// snapshot, whether or not it writes files.
+  RunRecord* record = nullptr;
 };
 
 /// Runs the scene; on a blow-up or a singular operator writes what it had and the failure into

@@ -115,6 +115,7 @@ class EnergyBudget : public Observer<Solver> {
     if (every > 0 && s.step_count() % every == 0) take(s);
   }
   void write(const std::filesystem::path& dir) const override { series_.write(dir); }
+  void record(RunRecord& r) const override { series_.record(r); }
   void save(Checkpoint& c) const override {
     series_.save(c);
     c.reals["run.boundary_work"] = {work_.w, work_.w_abs, work_.p, work_.t, work_.e0};

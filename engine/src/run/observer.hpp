@@ -48,6 +48,8 @@ class Observer {
   virtual void write(const std::filesystem::path&) const {}
   virtual void save(Checkpoint&) const {}
   virtual void restore(const Checkpoint&) {}
+  /// At the end, when RunOptions::record is set: adds what write puts in files.
+  virtual void record(RunRecord&) const {}
 };
 
 /// The real particles `index` on the device (the particles a series gathers).

@@ -51,6 +51,9 @@ class Probes : public Observer<Solver> {
   void write(const std::filesystem::path& dir) const override {
     if (!series_.rows.empty()) series_.write(dir);
   }
+  void record(RunRecord& r) const override {
+    if (!series_.rows.empty()) series_.record(r);
+  }
   void save(Checkpoint& c) const override { series_.save(c); }
   void restore(const Checkpoint& c) override { series_.restore(c); }
 

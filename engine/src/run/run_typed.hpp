@@ -192,6 +192,8 @@ RunSummary run_typed(const Scene& scene, const RunOptions& opt) {
   add_run_figures(sum, run, solver);
   for (const auto& line : solver.log()) std::cerr << "tsph: " << line << "\n";
   for (const auto& o : observers) o->finish(solver, sum);
+  if (opt.record)
+    for (const auto& o : observers) o->record(*opt.record);
   Kokkos::fence();
   sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   // This process's steps over this process's time (a resumed run's earlier steps are not).

@@ -8,6 +8,7 @@
 
 #include "tsph/checkpoint.hpp"
 #include "tsph/output.hpp"
+#include "tsph/run_record.hpp"
 
 namespace tsph::detail {
 
@@ -36,6 +37,7 @@ struct Series {
     for (const auto& r : rows) csv.add_row(r);
     csv.write((dir / (name + ".csv")).string());
   }
+  void record(RunRecord& r) const { r.series.push_back({name, columns, rows}); }
   void save(Checkpoint& c) const {
     std::vector<double> flat;
     for (const auto& r : rows) flat.insert(flat.end(), r.begin(), r.end());

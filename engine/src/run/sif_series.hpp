@@ -45,6 +45,7 @@ class SifSeries : public Observer<Solver> {
     sum.extra.emplace_back("j_integral_cells", double(sampler_.j_cells()));
   }
   void write(const std::filesystem::path& dir) const override { series_.write(dir); }
+  void record(RunRecord& r) const override { series_.record(r); }
   void save(Checkpoint& c) const override {
     series_.save(c);
     c.reals["sif.state"] = sampler_.state();

@@ -195,13 +195,18 @@ class Snapshots : public Observer<Solver> {
     // which a longer run does not write) are not part of the resumed run.
     if (run_.options.write_files) remove_unlisted();
   }
+  void record(RunRecord& r) const override { r.last_snapshot = last_; }
 
  private:
   void take(const Solver& s) {
+    const bool keep = run_.options.record != nullptr;
+    if (!run_.options.write_files && !keep) return;
+    Snapshot snap = snapshot_of(s, run_, fixed_);
+    if (keep) last_ = snap;
     if (!run_.options.write_files) return;
     char name[64];
     std::snprintf(name, sizeof name, "snapshots/real_%06ld.vtp", s.step_count());
-    write_vtp((run_.out / name).string(), snapshot_of(s, run_, fixed_));
+    write_vtp((run_.out / name).string(), snap);
     const bool virtuals = run_.scene.output.virtual_snapshots;
     if (virtuals) write_vtp((run_.out / virtual_name(name)).string(), virtual_snapshot_of(s, run_));
     pvd_.emplace_back(s.time(), name);
@@ -229,6 +234,7 @@ class Snapshots : public Observer<Solver> {
   const RunContext& run_;
   const std::vector<std::pair<std::string, std::vector<std::int64_t>>> fixed_;  // fixed_fields
   std::vector<std::pair<double, std::string>> pvd_;  // the snapshots written so far
+  Snapshot last_;  // the last one taken, kept only for RunOptions::record
 };
 
 }  // namespace tsph::detail
