@@ -16,6 +16,7 @@ add_library(tsph_host STATIC
   src/initial_state/layout.cpp
   src/initial_state/cracks.cpp
   src/initial_state/polygon.cpp
+  src/initial_state/points_file.cpp
   src/initial_state/combinations.cpp
   src/initial_state/checks.cpp
   src/initial_state/build.cpp

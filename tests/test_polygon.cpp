@@ -172,6 +172,119 @@ TEST(Polygon, WhatIsRefused) {
                  "particles.outline_m", "shorter than half the spacing");
 }
 
+// placement = "poisson": the same body checks as the lattice; the interior particles at least
+// 0.8 spacings apart, about the lattice's count, reproducible by seed and different for another.
+TEST(Polygon, PoissonDiskPlacement) {
+  const std::string body =
+      R"(outline_m = [[0, 0], [2, 0], [2, 1], [1.05, 1], [1.0, 0.6], [0.95, 1], [0, 1]]
+holes = [{ circle_m = [0.5, 0.5, 0.15] }, { polygon_m = [[1.4, 0.3], [1.7, 0.3], [1.55, 0.6]] }]
+spacing_m = 0.02
+)";
+  check_layout(body + "placement = \"poisson\"\nseed = 4", "V-notched plate, Poisson-disk");
+  const auto layout = [&](const std::string& extra) {
+    return tsph::build_initial_state(tsph::parse_scene(scene(body + extra), "p.toml"));
+  };
+  const auto lattice = layout("");
+  const auto a = layout("placement = \"poisson\"\nseed = 4\n");
+  const auto b = layout("placement = \"poisson\"\nseed = 4\n");
+  const auto c = layout("placement = \"poisson\"\nseed = 5\n");
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_EQ(a.y, b.y);
+  EXPECT_NE(a.x, c.x);
+  // The interior: the particles off the boundary of the cells.
+  std::vector<int> prev, next;
+  tsph::boundary_neighbours(a.mesh, a.size(), prev, next, "p.toml", "particles");
+  double closest = 1e300;
+  std::size_t interior = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (next[i] >= 0) continue;
+    ++interior;
+    for (std::size_t j = i + 1; j < a.size(); ++j)
+      if (next[j] < 0) closest = std::min(closest, std::hypot(a.x[i] - a.x[j], a.y[i] - a.y[j]));
+  }
+  std::printf(
+      "[ measured ] Poisson-disk: %zu particles (the lattice %zu), the closest two "
+      "interior ones %.4g spacings apart\n",
+      a.size(), lattice.size(), closest / 0.02);
+  EXPECT_GE(closest, 0.8 * 0.02 * (1 - 1e-12));
+  EXPECT_NEAR(double(a.size()), double(lattice.size()), 0.2 * double(lattice.size()));
+}
+
+/// Writes the particles (and, with `volumes`, twice their volumes) as a points_file CSV.
+std::string write_points(const tsph::InitialState& init, const std::string& name, bool volumes) {
+  const std::string path = ::testing::TempDir() + name;
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  std::fprintf(f, "# a polygon layout, written back\n%s\n",
+               volumes ? "y_m, x_m, volume_m2" : "x_m,y_m");
+  // In the layout's order (the id, as the snapshots have it): the cells and the sums over them
+  // then come in the same order too.
+  std::vector<std::size_t> by_id(init.size());
+  for (std::size_t i = 0; i < init.size(); ++i) by_id[std::size_t(init.id[i])] = i;
+  for (const std::size_t i : by_id)
+    if (volumes)
+      std::fprintf(f, "%.17g, %.17g, %.17g\n", init.y[i], init.x[i], 2 * init.volume[i]);
+    else
+      std::fprintf(f, "%.17g,%.17g\n", init.x[i], init.y[i]);
+  std::fclose(f);
+  return path;
+}
+
+// A notched plate's particles written to a file and read back (points_file): the same
+// particles, cells and volumes, so the same run; a volume_m2 column replaces the volumes.
+TEST(Polygon, ParticleFileRoundTrip) {
+  const std::string body =
+      R"(outline_m = [[0, 0], [2, 0], [2, 1], [1.05, 1], [1.0, 0.6], [0.95, 1], [0, 1]]
+holes = [{ circle_m = [0.5, 0.5, 0.15] }, { polygon_m = [[1.4, 0.3], [1.7, 0.3], [1.55, 0.6]] }]
+spacing_m = 0.02
+)";
+  const tsph::Scene s = tsph::parse_scene(scene(body + "jitter = 0.2\nseed = 4\n"), "p.toml");
+  const auto a = tsph::build_initial_state(s);
+  for (bool volumes : {false, true}) {
+    SCOPED_TRACE(volumes ? "with volumes" : "positions only");
+    const std::string path = write_points(a, volumes ? "v.csv" : "p.csv", volumes);
+    const auto b = tsph::build_initial_state(
+        tsph::parse_scene(scene(body + "points_file = \"" + path + "\"\n"), "p.toml"));
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_EQ(a.x, b.x);
+    EXPECT_EQ(a.y, b.y);
+    EXPECT_EQ(a.mesh.cells, b.mesh.cells);
+    for (std::size_t i = 0; i < a.size(); ++i)
+      ASSERT_EQ(volumes ? 2 * a.volume[i] : a.volume[i], b.volume[i]) << i;
+    EXPECT_EQ(a.shortest_spacing, b.shortest_spacing);
+  }
+  std::printf("[ measured ] notched plate of %zu particles, %zu cells: read back identical\n",
+              a.size(), a.mesh.cells.size());
+}
+
+TEST(Polygon, ParticleFileRefusals) {
+  const std::string body = "outline_m = [[0, 0], [1, 0], [1, 1], [0, 1]]\nspacing_m = 0.25\n";
+  const auto refused = [&](const std::string& csv, int line, const std::string& what) {
+    SCOPED_TRACE(csv);
+    const std::string path = ::testing::TempDir() + "bad.csv";
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    std::fputs(csv.c_str(), f);
+    std::fclose(f);
+    try {
+      (void)tsph::build_initial_state(
+          tsph::parse_scene(scene(body + "points_file = \"" + path + "\"\n"), "p.toml"));
+      ADD_FAILURE() << "not refused";
+    } catch (const tsph::SceneError& e) {
+      EXPECT_EQ(e.key, "particles.points_file") << e.what();
+      EXPECT_EQ(e.file, path) << e.what();
+      EXPECT_EQ(e.line, line) << e.what();
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  const std::string square = "0,0\n1,0\n1,1\n0,1\n";
+  refused("x,y\n" + square, 1, "the columns are x_m, y_m and optionally volume_m2");
+  refused("x_m,y_m\n0,0\n1,0\n1,1,2\n0,1\n", 4, "has 3 values, the header 2");
+  refused("x_m,y_m\n0,0\n1,0\n1,one\n0,1\n", 4, "\"one\" is not a finite number");
+  refused("x_m,y_m\n" + square + "1.5,0.5\n", 6, "lies outside the body");
+  refused("x_m,y_m\n0,0\n1,0\n0,1\n0.5,0.5\n", 0, "no particle at the corner (1.000000, 1.000000)");
+  refused("x_m,y_m\n" + square + "0.5,0.5\n0.5,0.5\n", 7, "at the place of the particle on line 6");
+  refused("x_m,y_m,volume_m2\n0,0,1\n1,0,1\n1,1,0\n0,1,1\n", 4, "volume_m2 that is not > 0");
+}
+
 TEST(Polygon, SelectorsFollowItsEdgesAndHoles) {
   const std::string layout = R"(outline_m = [[0, 0], [1, 0], [1, 1], [0, 1]]
 holes = [{ circle_m = [0.3, 0.5, 0.2] }, { polygon_m = [[0.65, 0.3], [0.85, 0.3], [0.75, 0.6]] }]

@@ -62,6 +62,12 @@ struct ParticleLayout {
   // the lattice of spacing spacing_m, so spacing() is that spacing on both axes
   std::vector<std::array<double, 2>> outline;
   std::vector<PolygonHole> holes;
+  // polygon: the real particles from this CSV file (columns x_m, y_m and optionally volume_m2)
+  // instead of the loops and the lattice; as written in the scene (Scene::path_of resolves it)
+  std::string points_file;
+  // polygon: placement = "poisson": the interior by Poisson-disk sampling (seed) instead of the
+  // lattice (polygon.cpp)
+  bool poisson = false;
   int dim() const { return shape == ParticleShape::Line ? 1 : 2; }
   /// Initial spacing along each axis (before grading and jitter).
   double spacing(int axis) const { return size[axis] / (count[axis] - 1); }

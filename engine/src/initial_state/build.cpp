@@ -41,7 +41,8 @@ InitialState build_initial_state(const Scene& scene) {
   if (s.mesh.cells.empty())
     throw SceneError(scene.file, scene.line_of("particles"), "particles",
                      "the layout gives no virtual-particle cells");
-  s.volume = real_volumes(s.mesh, cell_measures(s.mesh, s.x, s.y), n);
+  if (s.volume.empty())  // else given with the particles (points_file)
+    s.volume = real_volumes(s.mesh, cell_measures(s.mesh, s.x, s.y), n);
   s.mass.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     if (!(s.volume[i] > 0))

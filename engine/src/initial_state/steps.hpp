@@ -1,5 +1,6 @@
 #pragma once
 // The steps of build_initial_state (build.cpp), each in the file named after it.
+#include <string>
 #include <vector>
 
 #include "tsph/initial_state.hpp"
@@ -15,6 +16,17 @@ void split_cracks(const Scene& scene, InitialState& s);
 /// the cells of the constrained triangulation restricted to the body; refuses (SceneError) an
 /// outline or hole that crosses itself, a hole outside the outline or across another.
 void polygon_layout(const Scene& scene, InitialState& s);
+
+/// particles.points_file (points_file.cpp): the particles as read, each one's line in the file,
+/// and their volumes where the file has a volume_m2 column (else empty).
+struct PointsFile {
+  std::vector<double> x, y, volume;
+  std::vector<int> line;
+};
+/// Reads the scene's points_file; throws SceneError naming the CSV file and line.
+PointsFile read_points_file(const Scene& scene);
+/// The points_file's path: as written if absolute, else from the scene file's folder.
+std::string points_file_path(const Scene& scene);
 
 /// The scene's boundary groups and, after them, one traction-free group per crack's faces.
 std::vector<BoundaryGroup> boundary_groups(const Scene& scene);

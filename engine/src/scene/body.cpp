@@ -28,6 +28,22 @@ std::vector<std::array<double, 2>> points(const Context& c, const toml::node& n,
 /// it and apart) is checked where the particles are placed (initial_state/polygon.cpp).
 void parse_polygon(const TableReader& r, ParticleLayout& p) {
   const Context& c = r.context();
+  if (r.has("points_file")) {
+    p.points_file = r.string("points_file");
+    if (p.points_file.empty()) r.fail("points_file", "must name a CSV file, got \"\"");
+    if (r.has("jitter"))
+      r.fail("jitter", "is not applied to the particles of a points_file (they are as read)");
+    if (r.has("placement"))
+      r.fail("placement", "places the particles inside; a points_file gives them all");
+  }
+  if (r.has("placement")) {
+    const std::string placement = r.string("placement");
+    if (placement != "lattice" && placement != "poisson")
+      r.fail("placement", "must be \"lattice\" or \"poisson\", got " + quoted(placement));
+    p.poisson = placement == "poisson";
+    if (p.poisson && r.has("jitter"))
+      r.fail("jitter", "moves a lattice's points; placement = \"poisson\" has no lattice");
+  }
   for (const char* k : {"origin_m", "size_m", "count", "grading", "centre_m", "radius_m", "rings"})
     if (r.has(k))
       r.fail(k, "is not used by shape = \"polygon\" (it takes outline_m, holes and spacing_m)");
@@ -103,7 +119,7 @@ ParticleLayout parse_particles(const TableReader& root, const Material& material
   const TableReader r(
       c, root.subtable("particles"), "particles",
       {"shape", "origin_m", "size_m", "count", "jitter", "seed", "grading", "centre_m", "radius_m",
-       "rings", "order", "outline_m", "holes", "spacing_m"});
+       "rings", "order", "outline_m", "holes", "spacing_m", "points_file", "placement"});
   ParticleLayout p;
   const std::string shape = r.string("shape");
   if (shape == "line")
@@ -122,7 +138,7 @@ ParticleLayout parse_particles(const TableReader& root, const Material& material
            "must be \"line\" for material.model = \"bar\" and \"rectangle\", \"disk\" or "
            "\"polygon\" for \"plane-stress\" and \"plane-strain\", got " +
                quoted(shape));
-  for (const char* k : {"outline_m", "holes", "spacing_m"})
+  for (const char* k : {"outline_m", "holes", "spacing_m", "points_file", "placement"})
     if (p.shape != ParticleShape::Polygon && r.has(k))
       r.fail(k, "is a key of shape = \"polygon\" only");
   if (p.shape == ParticleShape::Polygon) parse_polygon(r, p);
