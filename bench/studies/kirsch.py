@@ -13,6 +13,10 @@ Howland's solution for a strip, K_gross = K_net / (1 − d/W) with K_net = 3 −
 3.667 (d/W)² − 1.527 (d/W)³ (d = 2a): 3.023 at d/W = 0.1. --quick runs the case's own a/Δx = 5
 for 10 transits (the ctest's subset: no blow-up, σ_rr = 0 on the rim, K as measured). The case itself, as written (1 ms,
 snapshots), gives plate_hole.png: σ_xx around the hole at four times, from its snapshots.
+
+What bounds it: the same hole at a/Δx = 10 in a smaller plate (side 8a) for 2 ms, with one thing
+changed at a time (the rim's condition, κ, C, the interior's placement), through the Python
+module (docs/python.md): which runs blow up, when and where.
 """
 import argparse
 import csv
@@ -75,6 +79,57 @@ def run(out, a_over_dx, end=T_END):
                 series=[(tk, float(q["hole_top.stress_xx"]) / SIGMA0) for q, tk in zip(rows, t)])
 
 
+BOUNDS_END = 2e-3  # s: the smaller plate's runs (about 54 transits of its side)
+BOUNDS = [  # (what changes, scene text replacements, --set overrides)
+    ("none: the rim traction-free (\"outward\"), κ = 1.8, C = 0.5", [], {}),
+    ("C = 0.25", [], {"time.courant": 0.25}),
+    ("κ = 1.6", [], {"kernel.support_ratio": 1.6}),
+    ("κ = 2.0", [], {"kernel.support_ratio": 2.0}),
+    ("κ = 2.4", [], {"kernel.support_ratio": 2.4}),
+    ("the rim clamped (v = 0)", [('traction_normal = "outward"', "velocity_x = 0.0\nvelocity_y = 0.0")],
+     {}),
+    ("the interior by Poisson-disk sampling", [], {"particles.placement": "poisson"}),
+]
+
+
+def bounds():
+    """The rows of "What bounds it": each variant of the smaller plate, run by the module."""
+    import re
+    sys.path.insert(0, os.path.join(BUILD, "python"))
+    import tsph
+    lo, hi, c = W / 2 - 4 * A, W / 2 + 4 * A, W / 2
+    with open(CASE) as f:
+        text = f.read()
+    text = text.replace("[[0.0, 0.0], [0.5, 0.0], [0.5, 0.5], [0.0, 0.5]]",
+                        f"[[{lo}, {lo}], [{hi}, {lo}], [{hi}, {hi}], [{lo}, {hi}]]")
+    for axis in "xy":
+        text = text.replace(f"{axis}_m = 0.0 }}", f"{axis}_m = {lo} }}").replace(
+            f"{axis}_m = 0.5 }}", f"{axis}_m = {hi} }}")
+    rows = []
+    for what, edits, sets in BOUNDS:
+        t = text
+        for a, b in edits:
+            assert a in t, a
+            t = t.replace(a, b)
+        scene = tsph.Scene.from_text(t, "plate_hole (side 8a)")
+        for k, v in dict({"particles.spacing_m": A / 10, "time.end_s": BOUNDS_END,
+                          "output.progress": False}, **sets).items():
+            scene.set(k, v)
+        run = tsph.run(scene)
+        m = re.search(r"largest at real particle \d+ at \(([-0-9.e]+), ([-0-9.e]+)\)", run.message)
+        where = ""
+        if m:
+            x, y = float(m.group(1)), float(m.group(2))
+            r = math.hypot(x - c, y - c)
+            where = (f"({x:.4f}, {y:.4f}): {(r - A) / (A / 10):.1f} Δx from the rim"
+                     if r < 2 * A else f"({x:.4f}, {y:.4f}): {min(x - lo, hi - x, y - lo, hi - y) / (A / 10):.1f} Δx from the plate's edge")
+        rows.append(dict(what=what, status=run.status, steps=run.steps,
+                         t=run.summary["simulated_time_s"], where=where,
+                         wall=run.summary["wall_s"]))
+        print(f"bounds: {what}: {run.status} at {1e3 * rows[-1]['t']:.3f} ms {where}", flush=True)
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true",
@@ -124,12 +179,13 @@ def main():
         return 0 if ok else 1
     plot(res, out)
     case = plot_case(os.path.join(work, "case"), out)
+    limits = bounds()
     done = [r for r in res if r["status"] == "ok"]
     with open(os.path.join(out, "kirsch.md"), "w") as f:
         f.write(f"""# Stress concentration at a circular hole
 
 Regenerate: `./tsph study kirsch` (bench/studies/kirsch.py; the runs below took
-{sum(r['wall_s'] for r in res) / 60:.0f} min on the 2-vCPU development machine).
+{(sum(r['wall_s'] for r in res) + sum(r['wall'] for r in limits)) / 60:.0f} min on the 2-vCPU development machine).
 
 `cases/plate_hole.toml`: a square plane-stress plate (E = 70 GPa, ν = 0.33, ρ = 2700 kg/m³) of
 side W = {W} m with a central hole of radius a = W/20, a `polygon` body, pulled at both ends by
@@ -162,14 +218,35 @@ round-off (the frame prescribes it), but σ_θθ along the rim scatters by
 distribution at the end, more than after 10 transits (`--quick`: K = {QUICK_K} at a/Δx = 5, the
 spread of K over the last quarter {min(r['K_spread'] for r in done):.2f}–{max(r['K_spread'] for r in done):.2f} here), and the finer
 layouts blow up, the guard naming a particle beside the rim. The growth is slow, so the case as
-written (1 ms, about 11 transits) finishes; a hole's rim (a concave, curved edge in the turning
-frame, met by the lattice at a half-spacing clearance) is outside the envelope the stability
-study samples (rectangles and disks).
+written (1 ms, about 11 transits) finishes.
 """)
         if fails:
             f.write("\nRuns that blew up (the runaway-energy guard's message):\n\n")
             for r in fails:
                 f.write(f"- a/Δx = {r['a_over_dx']}: {r['message'].split('. The Courant')[0]}.\n")
+        f.write(f"""
+## What bounds it
+
+The hole at a/Δx = 10 in a smaller plate (side 8a, the same loads and damping) for
+{BOUNDS_END * 1e3:g} ms, with one thing changed at a time:
+
+| changed | status | at (ms) | steps | where the guard points |
+|---|---|---:|---:|---|
+""")
+        for r in limits:
+            f.write(f"| {r['what']} | {r['status']} | {1e3 * r['t']:.3f} | {r['steps']} | "
+                    f"{r['where']} |\n")
+        f.write("""
+With the rim clamped, the same layout runs; with it traction-free it blows up, at κ = 1.8 and
+sooner at κ = 2.0 and 2.4, at about the same time whatever the time step (a growth fixed in physical time,
+fed by the space discretisation), and a disordered interior fails sooner, at the plate's axis
+traction edges. This is the fed mode of docs/method.md §7.4: at a particle whose support an edge
+cuts, the corrected gradient depends on the particle's own value (c_II ≠ 0), more so the wider
+the support and the less symmetric its neighbourhood; a traction edge, where the stress is held
+and the velocity is free, lets it grow. The remedy there (gradient and divergence adjoint by
+construction, consistent at edges) is open. A narrower support, where c_II is smaller, holds
+for these 2 ms; that it holds for every run is not shown here.
+""")
         f.write(f"""
 ![K against time](kirsch.png)
 
