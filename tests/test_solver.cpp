@@ -334,6 +334,20 @@ TEST(PositionRelaxation, ChangesTheRunFarAboveTheComparisonsTolerance) {
   }
 }
 
+/// The particles of outward edges that are corners of their edge: both neighbours on it, its
+/// facets turning by more than 45°.
+int edge_corners(const tsph::InitialState& init) {
+  int corners = 0;
+  for (std::size_t i = 0; i < init.size() && init.edge_prev.size() == init.size(); ++i) {
+    const int p = init.edge_prev[i], q = init.edge_next[i];
+    if (p < 0 || p == int(i) || q == int(i)) continue;
+    const double ax = init.x[i] - init.x[p], ay = init.y[i] - init.y[p];
+    const double bx = init.x[q] - init.x[i], by = init.y[q] - init.y[i];
+    corners += ax * bx + ay * by < std::sqrt(0.5) * std::hypot(ax, ay) * std::hypot(bx, by);
+  }
+  return corners;
+}
+
 /// The jittered plate clamped on its left side, its other three sides traction_normal = "outward"
 /// edges with a ramped σ_nn: at the clamp's two corners the edge's normal is its own, from its
 /// neighbour on the edge (initial_state/combinations.cpp); the far corners are corners of the
@@ -362,15 +376,7 @@ Scene clamped_plate_outward() {
     one_sided += init.edge_prev.size() == init.size() &&
                  (init.edge_prev[i] == int(i) || init.edge_next[i] == int(i));
   EXPECT_EQ(one_sided, 2) << "the clamp's two corners";
-  int corners = 0;  // both neighbours on the edge, its facets turning by more than 45°
-  for (std::size_t i = 0; i < init.size() && init.edge_prev.size() == init.size(); ++i) {
-    const int p = init.edge_prev[i], q = init.edge_next[i];
-    if (p < 0 || p == int(i) || q == int(i)) continue;
-    const double ax = init.x[i] - init.x[p], ay = init.y[i] - init.y[p];
-    const double bx = init.x[q] - init.x[i], by = init.y[q] - init.y[i];
-    corners += ax * bx + ay * by < std::sqrt(0.5) * std::hypot(ax, ay) * std::hypot(bx, by);
-  }
-  EXPECT_EQ(corners, 2) << "the far corners";
+  EXPECT_EQ(edge_corners(init), 2) << "the far corners";
   return s;
 }
 /// The plate clamped on its left side, its right side loaded by a force_n_per_m (a ramped pull,
@@ -399,15 +405,7 @@ Scene clamped_plate_force() {
   right.turning.force_n_per_m[1] = constant(-1.2);
   s.boundaries.push_back(right);
   const auto init = tsph::build_initial_state(s);
-  int corners = 0;
-  for (std::size_t i = 0; i < init.size() && init.edge_prev.size() == init.size(); ++i) {
-    const int p = init.edge_prev[i], q = init.edge_next[i];
-    if (p < 0 || p == int(i) || q == int(i)) continue;
-    const double ax = init.x[i] - init.x[p], ay = init.y[i] - init.y[p];
-    const double bx = init.x[q] - init.x[i], by = init.y[q] - init.y[i];
-    corners += ax * bx + ay * by < std::sqrt(0.5) * std::hypot(ax, ay) * std::hypot(bx, by);
-  }
-  EXPECT_EQ(corners, 2) << "the loaded side's corners";
+  EXPECT_EQ(edge_corners(init), 2) << "the loaded side's corners";
   return s;
 }
 /// The spinning disk's rim loaded by a force_n_per_m instead of σ_nn, σ_nt: a traction fixed in
