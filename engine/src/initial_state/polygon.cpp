@@ -121,9 +121,6 @@ class SegmentBins {
   std::vector<std::vector<K::Segment_2>> bins_;
 };
 
-}  // namespace
-
-namespace {
 /// The lattice inside (step 2 of a placed layout), jittered as the rectangle's interior.
 template <class InBody>
 void lattice_fill(const ParticleLayout& L, double h, const InBody& in_body, InitialState& s) {
