@@ -122,7 +122,12 @@ TEST(Force, EqualsTheStressItSpreadsToOnAnInclinedEdge) {
   EXPECT_LT(vdiff, 1e-12 * vscale);
 }
 
+/// A plate with a hole, clamped on its four sides, the group "pin" (at `where`) loaded.
 tsph::Scene plate_with_hole(const std::string& where) {
+  std::string clamps;
+  for (const char* side : {"x_m = 0.0", "x_m = 0.2", "y_m = 0.0", "y_m = 0.2"})
+    clamps += std::string("[[boundary]]\nname = \"") + side + "\"\nwhere = { " + side +
+              " }\nvelocity_x = 0.0\nvelocity_y = 0.0\n";
   return tsph::parse_scene(R"(
 [material]
 model = "plane-stress"
@@ -139,27 +144,7 @@ support_ratio = 1.8
 [time]
 courant = 0.5
 end_s = 1e-4
-[[boundary]]
-name = "left"
-where = { x_m = 0.0 }
-velocity_x = 0.0
-velocity_y = 0.0
-[[boundary]]
-name = "right"
-where = { x_m = 0.2 }
-velocity_x = 0.0
-velocity_y = 0.0
-[[boundary]]
-name = "bottom"
-where = { y_m = 0.0 }
-velocity_x = 0.0
-velocity_y = 0.0
-[[boundary]]
-name = "top"
-where = { y_m = 0.2 }
-velocity_x = 0.0
-velocity_y = 0.0
-[[boundary]]
+)" + clamps + R"([[boundary]]
 name = "pin"
 where = )" + where + R"(
 force_n_per_m = [1e4, 0.0]

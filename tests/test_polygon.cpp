@@ -57,6 +57,13 @@ bool inside(const std::vector<std::array<double, 2>>& p, double x, double y) {
   return in;
 }
 
+/// A V-notched plate with a round and a triangular hole (the particles' keys, before jitter).
+const std::string NOTCHED =
+    R"(outline_m = [[0, 0], [2, 0], [2, 1], [1.05, 1], [1.0, 0.6], [0.95, 1], [0, 1]]
+holes = [{ circle_m = [0.5, 0.5, 0.15] }, { polygon_m = [[1.4, 0.3], [1.7, 0.3], [1.55, 0.6]] }]
+spacing_m = 0.02
+)";
+
 struct Body {
   std::vector<std::array<double, 2>> outline;
   std::vector<std::vector<std::array<double, 2>>> holes;  // circles as their rim polygons
@@ -128,12 +135,7 @@ spacing_m = 0.05)",
 holes = [{ circle_m = [0.5, 0.5, 0.2] }]
 spacing_m = 0.025)",
                "plate with a circular hole");
-  check_layout(R"(outline_m = [[0, 0], [2, 0], [2, 1], [1.05, 1], [1.0, 0.6], [0.95, 1], [0, 1]]
-holes = [{ circle_m = [0.5, 0.5, 0.15] }, { polygon_m = [[1.4, 0.3], [1.7, 0.3], [1.55, 0.6]] }]
-spacing_m = 0.02
-jitter = 0.2
-seed = 4)",
-               "V-notched plate, a round and a triangular hole, jittered");
+  check_layout(NOTCHED + "jitter = 0.2\nseed = 4", "V-notched plate, a round and a triangular hole, jittered");
   check_layout(R"(outline_m = [[0, 0], [1, 0.3], [0.7, 1.2], [-0.4, 0.8]]
 spacing_m = 0.03)",
                "rotated quadrilateral");
@@ -175,11 +177,7 @@ TEST(Polygon, WhatIsRefused) {
 // placement = "poisson": the same body checks as the lattice; the interior particles at least
 // 0.8 spacings apart, about the lattice's count, reproducible by seed and different for another.
 TEST(Polygon, PoissonDiskPlacement) {
-  const std::string body =
-      R"(outline_m = [[0, 0], [2, 0], [2, 1], [1.05, 1], [1.0, 0.6], [0.95, 1], [0, 1]]
-holes = [{ circle_m = [0.5, 0.5, 0.15] }, { polygon_m = [[1.4, 0.3], [1.7, 0.3], [1.55, 0.6]] }]
-spacing_m = 0.02
-)";
+  const std::string body = NOTCHED;
   check_layout(body + "placement = \"poisson\"\nseed = 4", "V-notched plate, Poisson-disk");
   const auto layout = [&](const std::string& extra) {
     return tsph::build_initial_state(tsph::parse_scene(scene(body + extra), "p.toml"));
@@ -195,10 +193,8 @@ spacing_m = 0.02
   std::vector<int> prev, next;
   tsph::boundary_neighbours(a.mesh, a.size(), prev, next, "p.toml", "particles");
   double closest = 1e300;
-  std::size_t interior = 0;
   for (std::size_t i = 0; i < a.size(); ++i) {
     if (next[i] >= 0) continue;
-    ++interior;
     for (std::size_t j = i + 1; j < a.size(); ++j)
       if (next[j] < 0) closest = std::min(closest, std::hypot(a.x[i] - a.x[j], a.y[i] - a.y[j]));
   }
@@ -232,11 +228,7 @@ std::string write_points(const tsph::InitialState& init, const std::string& name
 // A notched plate's particles written to a file and read back (points_file): the same
 // particles, cells and volumes, so the same run; a volume_m2 column replaces the volumes.
 TEST(Polygon, ParticleFileRoundTrip) {
-  const std::string body =
-      R"(outline_m = [[0, 0], [2, 0], [2, 1], [1.05, 1], [1.0, 0.6], [0.95, 1], [0, 1]]
-holes = [{ circle_m = [0.5, 0.5, 0.15] }, { polygon_m = [[1.4, 0.3], [1.7, 0.3], [1.55, 0.6]] }]
-spacing_m = 0.02
-)";
+  const std::string body = NOTCHED;
   const tsph::Scene s = tsph::parse_scene(scene(body + "jitter = 0.2\nseed = 4\n"), "p.toml");
   const auto a = tsph::build_initial_state(s);
   for (bool volumes : {false, true}) {

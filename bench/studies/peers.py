@@ -77,7 +77,7 @@ def engine_steps():
         m = re.match(r"Step2D/double/(fixed|moving)/full_step/N:(\d+)/", b["name"])
         if m:
             rows.append(dict(kind=m.group(1), n=int(b["real"]), rate=b["particle_steps_per_s"],
-                             pairs=b["pairs"] / b["real"], threads=int(b["threads"])))
+                             threads=int(b["threads"])))
     return rows
 
 
@@ -106,6 +106,8 @@ def main():
         for r in ours:
             f.write(f"tsph,{r['kind']} full step,{r['n']},{r['threads']},{r['rate']:.6g},"
                     f"{r['rate'] / peer:.4g}\n")
+    version = subprocess.run(["/usr/bin/python3", "-c", "import pysph; print(pysph.__version__)"],
+                             stdout=subprocess.PIPE, text=True).stdout.strip()
     with open(os.path.join(a.out, "peers.md"), "w") as f:
         f.write(f"""# Throughput beside PySPH
 
@@ -114,7 +116,7 @@ Regenerate: `./tsph study peers` (bench/studies/peers.py), on the 2-vCPU develop
 
 | code | step | particles | particle-steps/s | × PySPH |
 |---|---|---:|---:|---:|
-| PySPH {subprocess.run(['/usr/bin/python3', '-c', 'import pysph; print(pysph.__version__)'], stdout=subprocess.PIPE, text=True).stdout.strip()} | `rings` example ({steps} steps after a compiling run) | {n_peer} | {peer:.3e} | 1 |
+| PySPH {version} | `rings` example ({steps} steps after a compiling run) | {n_peer} | {peer:.3e} | 1 |
 """)
         for r in ours:
             f.write(f"| tsph | 2D {r['kind']}-particle full step, κ = 2.4, double | {r['n']} | "
